@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.20)
+project(agglo_consumer_subdir LANGUAGES CXX)
+add_subdirectory(${AGGLO_SOURCE_DIR} agglo)
+add_executable(consumer ../consumer.cpp)
+target_link_libraries(consumer PRIVATE agglo::agglo)

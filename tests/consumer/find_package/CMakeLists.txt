@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.20)
+project(agglo_consumer_find LANGUAGES CXX)
+find_package(agglo 0.1 REQUIRED)
+add_executable(consumer ../consumer.cpp)
+target_link_libraries(consumer PRIVATE agglo::agglo)
