@@ -1,0 +1,69 @@
+// Leapfrog (kick-drift) integration of translation and rotation of spheres, as in MUSEN:
+//     v(t + dt/2) = v(t - dt/2) + dt F(t) / m,    x(t + dt) = x(t) + dt v(t + dt/2)
+// and likewise w += dt M / I for the spin (spheres need no orientation). The very first step kicks by dt/2 only, so
+// that velocities given at t = 0 become half-step velocities. Second order in dt for position-dependent forces.
+// Velocity-dependent forces (damping, friction increments) see the stored velocities, which lag by dt/2: that is
+// the usual DEM choice and is first order in the damping term only.
+//
+// The integrator knows nothing about forces: step() takes a callable that fills forces() (and torques()) of the
+// state for its current positions; it zeroes them first. Fixed particles have inverse mass (and inertia) zero.
+// Cost: O(N) per step besides the force call.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "agglo/core/concepts.hpp"
+#include "agglo/core/error.hpp"
+
+namespace agglo {
+
+class leapfrog {
+public:
+    explicit leapfrog(double dt) : dt_(dt) { require_positive("dt", dt); }
+
+    [[nodiscard]] double dt() const noexcept { return dt_; }
+    [[nodiscard]] double time() const noexcept { return time_; }
+    [[nodiscard]] std::uint64_t steps() const noexcept { return steps_; }
+    // Continue a run from a checkpoint: the stored velocities are then already half-step ones.
+    void restore(double time, std::uint64_t steps) noexcept {
+        time_ = time;
+        steps_ = steps;
+    }
+
+    template <ParticleState S, class ComputeForces>
+    void step(S& state, ComputeForces&& compute_forces) {
+        auto f = state.forces();
+        const std::size_t n = std::ranges::size(f);
+        for (std::size_t i = 0; i < n; ++i) f[i].setZero();
+        if constexpr (RotationalState<S>) {
+            auto t = state.torques();
+            for (std::size_t i = 0; i < n; ++i) t[i].setZero();
+        }
+        compute_forces(state);
+
+        const double kick = steps_ == 0 ? 0.5 * dt_ : dt_;
+        auto x = state.positions();
+        auto v = state.velocities();
+        auto inv_m = state.inverse_masses();
+        for (std::size_t i = 0; i < n; ++i) {
+            v[i] += (kick * inv_m[i]) * f[i];
+            x[i] += dt_ * v[i];
+        }
+        if constexpr (RotationalState<S>) {
+            auto w = state.angular_velocities();
+            auto t = state.torques();
+            auto inv_i = state.inverse_inertias();
+            for (std::size_t i = 0; i < n; ++i) w[i] += (kick * inv_i[i]) * t[i];
+        }
+        time_ += dt_;
+        ++steps_;
+    }
+
+private:
+    double dt_;
+    double time_ = 0.0;
+    std::uint64_t steps_ = 0;
+};
+
+}  // namespace agglo
