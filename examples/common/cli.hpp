@@ -1,0 +1,153 @@
+// A small command-line parser shared by the example programs: --name VALUE options bound to variables, flags,
+// --help, and clear one-line errors for unknown flags, missing values and values that are not numbers.
+#pragma once
+
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include <agglo/core/error.hpp>
+
+namespace agglo::cli {
+
+class usage_error : public agglo::error {
+public:
+    using agglo::error::error;
+};
+
+class parser {
+public:
+    parser(std::string program, std::string description)
+        : program_(std::move(program)), description_(std::move(description)) {}
+
+    void option(std::string name, std::string metavar, std::string help, double* target) {
+        add(std::move(name), std::move(metavar), std::move(help), fmt::format("{:g}", *target),
+            [target, this](std::string_view n, std::string_view v) { *target = to_double(n, v); });
+    }
+    void option(std::string name, std::string metavar, std::string help, std::uint64_t* target) {
+        add(std::move(name), std::move(metavar), std::move(help), fmt::format("{}", *target),
+            [target, this](std::string_view n, std::string_view v) { *target = to_uint(n, v); });
+    }
+    void option(std::string name, std::string metavar, std::string help, std::size_t* target)
+        requires(!std::is_same_v<std::size_t, std::uint64_t>)
+    {
+        add(std::move(name), std::move(metavar), std::move(help), fmt::format("{}", *target),
+            [target, this](std::string_view n, std::string_view v) { *target = static_cast<std::size_t>(to_uint(n, v)); });
+    }
+    void option(std::string name, std::string metavar, std::string help, int* target) {
+        add(std::move(name), std::move(metavar), std::move(help), fmt::format("{}", *target),
+            [target, this](std::string_view n, std::string_view v) { *target = static_cast<int>(to_uint(n, v)); });
+    }
+    void option(std::string name, std::string metavar, std::string help, std::string* target) {
+        add(std::move(name), std::move(metavar), std::move(help), *target,
+            [target](std::string_view, std::string_view v) { *target = std::string(v); });
+    }
+    void option(std::string name, std::string metavar, std::string help, std::filesystem::path* target) {
+        add(std::move(name), std::move(metavar), std::move(help), target->string(),
+            [target](std::string_view, std::string_view v) { *target = std::filesystem::path(v); });
+    }
+    // A choice among named values.
+    void choice(std::string name, std::vector<std::string> values, std::string help, std::string* target) {
+        std::string joined;
+        for (const auto& v : values) joined += (joined.empty() ? "" : "|") + v;
+        add(std::move(name), joined, std::move(help), *target,
+            [target, values](std::string_view n, std::string_view v) {
+                for (const auto& allowed : values)
+                    if (allowed == v) {
+                        *target = allowed;
+                        return;
+                    }
+                throw usage_error(fmt::format("{}: '{}' is not one of {}", n, v, fmt::join(values, ", ")));
+            });
+    }
+    void flag(std::string name, std::string help, bool* target) {
+        options_.push_back({std::move(name), "", std::move(help), "", {}, target});
+    }
+
+    // Returns false when --help was given (the help has been printed); throws usage_error on bad input.
+    [[nodiscard]] bool parse(int argc, char** argv) {
+        for (int k = 1; k < argc; ++k) {
+            std::string_view arg = argv[k];
+            if (arg == "--help" || arg == "-h") {
+                print_help();
+                return false;
+            }
+            std::string_view value;
+            bool has_inline_value = false;
+            if (const auto eq = arg.find('='); arg.starts_with("--") && eq != std::string_view::npos) {
+                value = arg.substr(eq + 1);
+                arg = arg.substr(0, eq);
+                has_inline_value = true;
+            }
+            const spec* s = find(arg);
+            if (s == nullptr)
+                throw usage_error(fmt::format("unknown option '{}' (see {} --help)", arg, program_));
+            if (s->flag_target != nullptr) {
+                if (has_inline_value) throw usage_error(fmt::format("{} takes no value", arg));
+                *s->flag_target = true;
+                continue;
+            }
+            if (!has_inline_value) {
+                if (k + 1 >= argc) throw usage_error(fmt::format("{} needs a value ({})", arg, s->metavar));
+                value = argv[++k];
+            }
+            s->set(arg, value);
+        }
+        return true;
+    }
+
+    void print_help() const {
+        std::string text = fmt::format("usage: {} [options]\n\n{}\n\noptions:\n", program_, description_);
+        for (const auto& s : options_) {
+            const std::string left = s.metavar.empty() ? s.name : s.name + " " + s.metavar;
+            text += fmt::format("  {:<34} {}", left, s.help);
+            if (!s.default_text.empty()) text += fmt::format(" (default: {})", s.default_text);
+            text += '\n';
+        }
+        text += fmt::format("  {:<34} {}\n", "--help", "print this help and exit");
+        std::fputs(text.c_str(), stdout);
+    }
+
+private:
+    struct spec {
+        std::string name, metavar, help, default_text;
+        std::function<void(std::string_view, std::string_view)> set;
+        bool* flag_target = nullptr;
+    };
+    void add(std::string name, std::string metavar, std::string help, std::string default_text,
+             std::function<void(std::string_view, std::string_view)> set) {
+        options_.push_back({std::move(name), std::move(metavar), std::move(help), std::move(default_text),
+                            std::move(set), nullptr});
+    }
+    [[nodiscard]] const spec* find(std::string_view name) const {
+        for (const auto& s : options_)
+            if (s.name == name) return &s;
+        return nullptr;
+    }
+    double to_double(std::string_view name, std::string_view v) const {
+        double x = 0.0;
+        const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+        if (ec != std::errc() || ptr != v.data() + v.size() || v.empty())
+            throw usage_error(fmt::format("{}: '{}' is not a number", name, v));
+        return x;
+    }
+    std::uint64_t to_uint(std::string_view name, std::string_view v) const {
+        std::uint64_t x = 0;
+        const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+        if (ec != std::errc() || ptr != v.data() + v.size() || v.empty())
+            throw usage_error(fmt::format("{}: '{}' is not a non-negative integer", name, v));
+        return x;
+    }
+
+    std::string program_, description_;
+    std::vector<spec> options_;
+};
+
+}  // namespace agglo::cli
