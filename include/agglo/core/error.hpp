@@ -3,8 +3,8 @@
 // it as one line and exit non-zero.
 #pragma once
 
+#include <charconv>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -25,12 +25,7 @@ public:
     [[nodiscard]] const std::string& parameter() const noexcept { return name_; }
 
 private:
-    static std::string compose(std::string_view name, double value, std::string_view valid_range) {
-        std::ostringstream out;
-        out.precision(17);
-        out << name << " = " << value << " is invalid; valid range: " << valid_range;
-        return out.str();
-    }
+    static std::string compose(std::string_view name, double value, std::string_view valid_range);
     std::string name_;
 };
 
@@ -41,13 +36,18 @@ public:
 };
 
 namespace detail {
+// Shortest text that reads back as the same double.
 inline std::string format_number(double v) {
-    std::ostringstream out;
-    out.precision(17);
-    out << v;
-    return out.str();
+    char buffer[32];
+    const auto result = std::to_chars(buffer, buffer + sizeof buffer, v);
+    return std::string(buffer, result.ptr);
 }
 }  // namespace detail
+
+inline std::string invalid_parameter::compose(std::string_view name, double value, std::string_view valid_range) {
+    return std::string(name) + " = " + detail::format_number(value) + " is invalid; valid range: " +
+           std::string(valid_range);
+}
 
 // Interval checks: NaN is never in range. Brackets name the closed ends, parentheses the open ones.
 inline void require_closed(std::string_view name, double value, double lo, double hi) {
