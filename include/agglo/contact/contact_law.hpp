@@ -1,0 +1,200 @@
+// The contact-law composer: contact_law<Normal, Damping, Tangential, Rolling> puts sub-laws together at compile
+// time and evaluates one contact in LAMMPS's fixed order (granular models; physics.md section 3):
+//     kinematics (contact_kinematics, computed by the driver) -> normal -> damping -> critical friction force
+//     -> tangential (with history) -> torques -> rolling (with history).
+// Each slot holds a small value type or agglo::none. Slots are stored [[no_unique_address]] and every stage sits
+// behind `if constexpr`, so an empty slot costs no bytes, no code and no per-contact history.
+//
+// Writing a sub-law: a value type with parameters as members and three static traits
+//     static constexpr bool needs_rotation;          // true if it acts through spins or torques
+//     using history_type = ...;                      // per-contact state (agglo::no_history for none)
+//     static constexpr double range_extension;       // m of reach beyond touching (0: acts only in overlap)
+// and, by slot,
+//     Normal:     normal_response evaluate(const contact_kinematics&, const pair_properties&) const
+//     Damping:    double evaluate(const contact_kinematics&, const pair_properties&, double stiffness) const
+//                 (the dashpot coefficient, N s/m, for a spring of that stiffness; used normally and tangentially;
+//                 an optional bool member prevent_attraction clamps the total normal force at zero)
+//     Tangential: double stiffness(const contact_kinematics&, const pair_properties&, const normal_response&) const
+//                 tangential_response evaluate(const contact_kinematics&, const pair_properties&,
+//                                              const tangential_input&, history_type&, double dt) const
+//     Rolling:    rolling_response evaluate(const contact_kinematics&, const pair_properties&,
+//                                           const normal_response&, history_type&, double dt) const
+// (hertz.hpp is the shortest example). The critical friction force handed to the tangential stage is
+// mu |F_n| with F_n the total (elastic + damping, clamped if asked) normal force; the tangential force acts at the
+// contact point, giving torques -l_i n x F_t on i and -l_j n x F_t on j.
+// Cost: the sum of the sub-laws' costs; no virtual calls, no allocation.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+
+#include "agglo/contact/kinematics.hpp"
+#include "agglo/contact/materials.hpp"
+#include "agglo/contact/none.hpp"
+#include "agglo/core/vec.hpp"
+
+namespace agglo {
+
+// One contact's effect for one step.
+struct contact_result {
+    vec3 force = vec3::Zero();     // on i (j receives the opposite), N
+    vec3 torque_i = vec3::Zero();  // N m
+    vec3 torque_j = vec3::Zero();  // N m
+    double normal_energy = 0.0;      // elastic energy stored in the normal spring, J
+    double tangential_energy = 0.0;  // J
+    double rolling_energy = 0.0;     // J
+    double damping_loss = 0.0;   // dissipated by normal and tangential dashpots in this step, J
+    double friction_loss = 0.0;  // dissipated by sliding in this step, J
+    double rolling_loss = 0.0;   // dissipated by rolling resistance in this step, J
+};
+
+namespace detail {
+template <int Slot>
+struct empty_history_slot {};
+
+template <class H, int Slot>
+using history_slot_t = std::conditional_t<std::is_empty_v<H>, empty_history_slot<Slot>, H>;
+
+template <class Tangential, class Rolling>
+struct combined_history {
+    [[no_unique_address]] Tangential tangential{};
+    [[no_unique_address]] Rolling rolling{};
+};
+
+// Each slot gets its own type, so that empty slots may share an address and cost no bytes. An agglo::none slot
+// holds no agglo::none subobject at all: two of those could not share an address.
+template <int Slot, class Law>
+struct law_slot : Law {
+    law_slot() = default;
+    law_slot(const Law& law) : Law(law) {}  // NOLINT(google-explicit-constructor): slots convert from their law
+};
+template <int Slot>
+struct empty_law_slot {
+    empty_law_slot() = default;
+    empty_law_slot(const none&) {}  // NOLINT(google-explicit-constructor)
+};
+template <int Slot, class Law>
+using slot_t = std::conditional_t<is_none_v<Law>, empty_law_slot<Slot>, law_slot<Slot, Law>>;
+
+template <class T>
+concept damping_with_clamp = requires(const T& d) {
+    { d.prevent_attraction } -> std::convertible_to<bool>;
+};
+}  // namespace detail
+
+template <class Normal, class Damping = none, class Tangential = none, class Rolling = none>
+struct contact_law {
+    static_assert(!is_none_v<Normal>,
+                  "agglo::contact_law: the Normal slot needs a normal force law such as agglo::hertz_normal; every "
+                  "other stage is derived from the normal force");
+
+    [[no_unique_address]] detail::slot_t<0, Normal> normal{};
+    [[no_unique_address]] detail::slot_t<1, Damping> damping{};
+    [[no_unique_address]] detail::slot_t<2, Tangential> tangential{};
+    [[no_unique_address]] detail::slot_t<3, Rolling> rolling{};
+
+    contact_law() = default;
+    // contact_law<hertz_normal, restitution_damping>(hertz_normal{}, restitution_damping{.prevent_attraction = true})
+    explicit contact_law(const Normal& n, const Damping& d = {}, const Tangential& t = {}, const Rolling& r = {})
+        : normal(n), damping(d), tangential(t), rolling(r) {}
+
+    using normal_type = Normal;
+    using damping_type = Damping;
+    using tangential_type = Tangential;
+    using rolling_type = Rolling;
+
+    static constexpr bool needs_rotation =
+        Normal::needs_rotation || Damping::needs_rotation || Tangential::needs_rotation || Rolling::needs_rotation;
+    static constexpr double range_extension = std::max({Normal::range_extension, Damping::range_extension,
+                                                        Tangential::range_extension, Rolling::range_extension});
+
+    static_assert(std::is_empty_v<typename Normal::history_type> && std::is_empty_v<typename Damping::history_type>,
+                  "agglo::contact_law: normal and damping sub-laws are evaluated without history; keep per-contact "
+                  "state in the tangential or rolling slot");
+
+    using tangential_history = typename Tangential::history_type;
+    using rolling_history = typename Rolling::history_type;
+    static constexpr bool has_history = !std::is_empty_v<tangential_history> || !std::is_empty_v<rolling_history>;
+    // The per-contact state the pair lists keep: agglo::no_history (not stored at all) when no slot needs any.
+    using history_type =
+        std::conditional_t<has_history,
+                           detail::combined_history<detail::history_slot_t<tangential_history, 0>,
+                                                    detail::history_slot_t<rolling_history, 1>>,
+                           no_history>;
+
+    // Evaluates one contact with k.overlap > 0. `Rotation` says whether the particles can spin: without it spins
+    // in `k` must be zero and the returned torques are zero.
+    template <bool Rotation>
+    [[nodiscard]] contact_result evaluate(const contact_kinematics& k, const pair_properties& p, history_type& h,
+                                          double dt) const noexcept {
+        static_assert(Rotation || !needs_rotation,
+                      "agglo::contact_law: this law has a sub-law that needs rotation (rolling resistance acts "
+                      "through spins and torques), but the particle state is not a RotationalState (it lacks "
+                      "angular_velocities(), torques() or inverse_inertias()); use a rotational state or put "
+                      "agglo::none in the Rolling slot");
+        contact_result out;
+
+        const normal_response normal_part = normal.evaluate(k, p);
+        double normal_force = normal_part.force;
+        if constexpr (!is_none_v<Damping>) {
+            double damping_force = -damping.evaluate(k, p, normal_part.stiffness) * k.normal_speed;
+            if constexpr (detail::damping_with_clamp<Damping>) {
+                if (damping.prevent_attraction && normal_force + damping_force < 0.0) damping_force = -normal_force;
+            }
+            normal_force += damping_force;
+            out.damping_loss = -damping_force * k.normal_speed * dt;
+        }
+        out.force = normal_force * k.normal;
+        out.normal_energy = normal_part.energy;
+
+        if constexpr (!is_none_v<Tangential>) {
+            tangential_input in;
+            in.critical_force = p.friction * std::abs(normal_force);
+            in.stiffness = tangential.stiffness(k, p, normal_part);
+            if constexpr (!is_none_v<Damping>) in.damping_coefficient = damping.evaluate(k, p, in.stiffness);
+            tangential_history scratch{};
+            tangential_history& th = tangential_slot(h, scratch);
+            const tangential_response t = tangential.evaluate(k, p, in, th, dt);
+            out.force += t.force;
+            out.tangential_energy = t.energy;
+            out.friction_loss = t.slip_loss;
+            out.damping_loss += t.damping_loss;
+            if constexpr (Rotation) {
+                const vec3 moment_arm = k.normal.cross(t.force);
+                out.torque_i = -k.lever_i * moment_arm;
+                out.torque_j = -k.lever_j * moment_arm;
+            }
+        }
+
+        if constexpr (!is_none_v<Rolling>) {
+            rolling_history scratch{};
+            rolling_history& rh = rolling_slot(h, scratch);
+            const rolling_response r = rolling.evaluate(k, p, normal_part, rh, dt);
+            out.torque_i += r.torque_i;
+            out.torque_j += r.torque_j;
+            out.rolling_energy = r.energy;
+            out.rolling_loss = r.loss;
+        }
+        return out;
+    }
+
+private:
+    static tangential_history& tangential_slot(history_type& h, tangential_history& scratch) noexcept {
+        if constexpr (std::is_empty_v<tangential_history>)
+            return scratch;
+        else
+            return h.tangential;
+    }
+    static rolling_history& rolling_slot(history_type& h, rolling_history& scratch) noexcept {
+        if constexpr (std::is_empty_v<rolling_history>)
+            return scratch;
+        else
+            return h.rolling;
+    }
+};
+
+template <class Law>
+using history_of = typename Law::history_type;
+
+}  // namespace agglo

@@ -1,0 +1,33 @@
+// Hertz's elastic normal force between spheres (Hertz 1882; Johnson 1985, ch. 4; physics.md section 3), the normal
+// sub-law MUSEN uses:
+//     a = sqrt(R* delta),   S_n = 2 E* a,   F = (4/3) E* sqrt(R*) delta^(3/2) = (4/3) E* a delta,
+//     stored energy U = (8/15) E* sqrt(R*) delta^(5/2) = (2/5) F delta.
+// It is also the template for writing a sub-law: a small value type with the three static traits and one const
+// evaluate(). Cost: one square root.
+#pragma once
+
+#include <cmath>
+
+#include "agglo/contact/kinematics.hpp"
+#include "agglo/contact/materials.hpp"
+#include "agglo/contact/none.hpp"
+
+namespace agglo {
+
+struct hertz_normal {
+    static constexpr bool needs_rotation = false;
+    using history_type = no_history;
+    static constexpr double range_extension = 0.0;  // m: acts only while the spheres overlap
+
+    // Requires k.overlap > 0.
+    [[nodiscard]] normal_response evaluate(const contact_kinematics& k, const pair_properties& p) const noexcept {
+        normal_response r;
+        r.contact_radius = std::sqrt(k.effective_radius * k.overlap);
+        r.stiffness = 2.0 * p.effective_youngs_modulus * r.contact_radius;
+        r.force = (2.0 / 3.0) * r.stiffness * k.overlap;
+        r.energy = 0.4 * r.force * k.overlap;
+        return r;
+    }
+};
+
+}  // namespace agglo

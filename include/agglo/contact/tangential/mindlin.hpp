@@ -1,0 +1,71 @@
+// Mindlin's no-slip tangential stiffness with a Coulomb limit (Mindlin 1949; Tsuji, Tanaka & Ishida 1992; the
+// tangential sub-law of MUSEN and of LAMMPS's "tangential mindlin"; physics.md section 3):
+//     S_t = 8 G* a,   spring displacement xi stored per contact,   F_t = -S_t xi - eta_t v_t,   |F_t| <= mu |F_n|.
+// Each step xi is first turned into the current contact plane (its normal component removed and its length kept),
+// then advanced by v_t dt. When the trial force exceeds the Coulomb limit the contact slides: the force is scaled
+// onto the limit and xi is reset to the displacement that, with the dashpot, gives exactly that force, so the next
+// step starts from a consistent spring.
+//
+// Energy: the spring stores U = S_t |xi|^2 / 2. Each step books as dissipated what the tangential force took from
+// the relative motion, -F_t . v_t dt, less what U gained since the previous step (U is kept in the history), so
+// the account closes: stored + dissipated = work done on the contact. A sliding step books it as slip (steady
+// sliding: mu |F_n| |v_t| dt), a sticking one as damping (eta_t |v_t|^2 dt plus two effects of the model that no
+// separate term describes: U is not a potential, since S_t follows the overlap, and the slip reset preloads the
+// spring against the dashpot; in a damped oblique impact they make the sticking share differ from the dashpot's
+// own eta_t |v_t|^2 dt by tens of per cent, while the total still closes against the kinetic energy lost).
+// Cost: two square roots per contact and step (three when sliding).
+#pragma once
+
+#include <cmath>
+
+#include "agglo/contact/kinematics.hpp"
+#include "agglo/contact/materials.hpp"
+#include "agglo/core/vec.hpp"
+
+namespace agglo {
+
+struct mindlin_tangential {
+    static constexpr bool needs_rotation = false;  // friction acts on translation too; torques follow with rotation
+    struct history_type {
+        vec3 displacement = vec3::Zero();  // tangential spring xi, m
+        double energy = 0.0;               // S_t |xi|^2 / 2 at the end of the previous step, J
+    };
+    static constexpr double range_extension = 0.0;  // m
+
+    // S_t = 8 G* a, N/m.
+    [[nodiscard]] double stiffness(const contact_kinematics&, const pair_properties& p,
+                                   const normal_response& n) const noexcept {
+        return 8.0 * p.effective_shear_modulus * n.contact_radius;
+    }
+
+    [[nodiscard]] tangential_response evaluate(const contact_kinematics& k, const pair_properties&,
+                                               const tangential_input& in, history_type& h,
+                                               double dt) const noexcept {
+        vec3& xi = h.displacement;
+        const double length2 = xi.squaredNorm();
+        if (length2 > 0.0) {
+            xi -= xi.dot(k.normal) * k.normal;
+            const double projected2 = xi.squaredNorm();
+            if (projected2 > 0.0) xi *= std::sqrt(length2 / projected2);
+        }
+        xi += dt * k.tangential_velocity;
+        const vec3 dashpot = -in.damping_coefficient * k.tangential_velocity;
+        vec3 force = -in.stiffness * xi + dashpot;
+
+        tangential_response r;
+        const double force2 = force.squaredNorm();
+        const bool sliding = force2 > in.critical_force * in.critical_force;
+        if (sliding) {
+            force *= in.critical_force / std::sqrt(force2);
+            xi = (dashpot - force) / in.stiffness;
+        }
+        r.energy = 0.5 * in.stiffness * xi.squaredNorm();
+        const double loss = -force.dot(k.tangential_velocity) * dt - (r.energy - h.energy);
+        (sliding ? r.slip_loss : r.damping_loss) = loss;
+        h.energy = r.energy;
+        r.force = force;
+        return r;
+    }
+};
+
+}  // namespace agglo

@@ -1,0 +1,280 @@
+// The contact-force drivers, written once for every contact law (architecture.md, "Laws: composed at compile time"):
+//
+//   accumulate_contact_forces(state, law, pairs, materials, options)   particle-particle contacts of a pair_list
+//   accumulate_wall_forces(state, law, walls, wall_contacts, materials, options)   sphere-plane contacts
+//
+// Each refreshes its list (pair_list::update / wall_contact_list::update, an O(N) displacement check that rebuilds
+// only when needed), evaluates law.evaluate() for every touching, non-excluded pair, and adds the force to i and
+// its opposite to j (Newton's third law once per pair) and, for a RotationalState, the torques to both. A pair that
+// is a candidate but not touching has its history reset, so a new contact starts from a relaxed spring. Laws
+// without history make the lists store none.
+//
+// The state must be a ParticleState that also offers radii() (a range of double, m); particle_state does, and a
+// user's array of structs does through std::views::transform (examples/user_loop.cpp). A law that needs rotation
+// used with a state without rotation fails to compile with a message.
+//
+// Energy (returned per call, per step): the elastic energy stored in the contacts now (normal (8/15) E* sqrt(R*)
+// delta^(5/2), tangential and rolling springs) and what damping, sliding and rolling resistance dissipated in this
+// step (power x dt). contact_energy_totals adds the steps up. Walls also record their force and work.
+//
+// The loop runs in list order on one thread, so results do not depend on the thread count. Cost: O(P) per step with
+// a few square roots per touching pair; no allocation except when a list grows at a rebuild.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <ranges>
+#include <span>
+#include <string>
+#include <type_traits>
+
+#include "agglo/contact/contact_law.hpp"
+#include "agglo/contact/kinematics.hpp"
+#include "agglo/contact/materials.hpp"
+#include "agglo/core/concepts.hpp"
+#include "agglo/core/error.hpp"
+#include "agglo/core/vec.hpp"
+#include "agglo/spatial/pair_list.hpp"
+#include "agglo/walls/plane_wall.hpp"
+
+namespace agglo {
+
+template <class S>
+concept ContactState = ParticleState<S> && requires(S& s) {
+    { s.radii() } -> ScalarField;
+};
+
+struct contact_options {
+    double dt = 0.0;  // time step, s, > 0: springs advance by v dt and losses are power x dt
+    // Material of each particle (ids into the material_table); empty: every particle is material 0.
+    std::span<const material_id> material_ids{};
+};
+
+// Energy terms of one step, J.
+struct contact_energy {
+    double normal_elastic = 0.0;      // stored now
+    double tangential_elastic = 0.0;  // stored now
+    double rolling_elastic = 0.0;     // stored now
+    double damping_loss = 0.0;        // dissipated in this step
+    double friction_loss = 0.0;       // dissipated in this step
+    double rolling_loss = 0.0;        // dissipated in this step
+
+    [[nodiscard]] double stored() const noexcept { return normal_elastic + tangential_elastic + rolling_elastic; }
+    [[nodiscard]] double dissipated() const noexcept { return damping_loss + friction_loss + rolling_loss; }
+    contact_energy& operator+=(const contact_energy& o) noexcept {
+        normal_elastic += o.normal_elastic;
+        tangential_elastic += o.tangential_elastic;
+        rolling_elastic += o.rolling_elastic;
+        damping_loss += o.damping_loss;
+        friction_loss += o.friction_loss;
+        rolling_loss += o.rolling_loss;
+        return *this;
+    }
+    friend contact_energy operator+(contact_energy a, const contact_energy& b) noexcept { return a += b; }
+};
+
+// Running account over a simulation: stored energy of the latest step, dissipation summed over all steps, J.
+struct contact_energy_totals {
+    double normal_elastic = 0.0, tangential_elastic = 0.0, rolling_elastic = 0.0;
+    double damping = 0.0, friction = 0.0, rolling = 0.0;
+
+    // `step` is the sum of every driver call of one step.
+    void add_step(const contact_energy& step) noexcept {
+        normal_elastic = step.normal_elastic;
+        tangential_elastic = step.tangential_elastic;
+        rolling_elastic = step.rolling_elastic;
+        damping += step.damping_loss;
+        friction += step.friction_loss;
+        rolling += step.rolling_loss;
+    }
+    [[nodiscard]] double stored() const noexcept { return normal_elastic + tangential_elastic + rolling_elastic; }
+    [[nodiscard]] double dissipated() const noexcept { return damping + friction + rolling; }
+};
+
+struct contact_forces_result {
+    std::size_t contacts = 0;  // touching, non-excluded pairs (or wall contacts) evaluated
+    contact_energy energy;
+};
+
+namespace detail {
+inline void check_contact_options(const contact_options& options, std::size_t particles,
+                                  const material_table& materials) {
+    require_positive("dt", options.dt);
+    if (materials.size() == 0) throw invalid_parameter("materials", "the material table is empty");
+    if (!options.material_ids.empty() && options.material_ids.size() != particles)
+        throw invalid_parameter("material_ids", static_cast<double>(options.material_ids.size()),
+                                "empty or one id per particle (" +
+                                    detail::format_number(static_cast<double>(particles)) + ")");
+    for (material_id id : options.material_ids)
+        if (id >= materials.size())
+            throw invalid_parameter("material id", static_cast<double>(id),
+                                    "[0, " + detail::format_number(static_cast<double>(materials.size())) + ")");
+}
+
+inline void add_energy(contact_energy& e, const contact_result& r) noexcept {
+    e.normal_elastic += r.normal_energy;
+    e.tangential_elastic += r.tangential_energy;
+    e.rolling_elastic += r.rolling_energy;
+    e.damping_loss += r.damping_loss;
+    e.friction_loss += r.friction_loss;
+    e.rolling_loss += r.rolling_loss;
+}
+
+template <class Law, class History>
+constexpr void check_history_matches() {
+    static_assert(std::is_same_v<History, typename Law::history_type>,
+                  "agglo: the pair list's history type must be the law's: declare it as "
+                  "agglo::pair_list<agglo::history_of<Law>> (or wall_contact_list<agglo::history_of<Law>>)");
+}
+}  // namespace detail
+
+template <ContactState S, class Law, class History>
+contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
+                                                const material_table& materials, const contact_options& options) {
+    detail::check_history_matches<Law, History>();
+    constexpr bool rotation = RotationalState<S>;
+    static_assert(rotation || !Law::needs_rotation,
+                  "agglo::accumulate_contact_forces: this contact law needs rotation (a rolling-resistance slot acts "
+                  "through spins and torques), but the particle state is not a RotationalState: give it "
+                  "angular_velocities(), torques() and inverse_inertias(), or put agglo::none in the Rolling slot");
+    auto x = state.positions();
+    auto v = state.velocities();
+    auto f = state.forces();
+    auto inverse_mass = state.inverse_masses();
+    auto radius = state.radii();
+    const std::size_t n = std::ranges::size(x);
+    detail::check_contact_options(options, n, materials);
+    pairs.update(x, radius);
+
+    const double dt = options.dt;
+    const std::span<const material_id> ids = options.material_ids;
+    const pair_properties& uniform = materials(0, 0);
+    const double reach = Law::range_extension;
+    contact_forces_result out;
+    const std::span<const index_pair> list = pairs.pairs();
+    for (std::size_t k = 0; k < list.size(); ++k) {
+        if (pairs.excluded(k)) continue;
+        const std::uint32_t i = list[k].i, j = list[k].j;
+        const vec3 separation = x[i] - x[j];
+        const double distance2 = separation.squaredNorm();
+        const double touch = static_cast<double>(radius[i]) + static_cast<double>(radius[j]) + reach;
+        if (distance2 >= touch * touch) {
+            if constexpr (Law::has_history) {
+                if (pairs.in_contact(k)) {
+                    pairs.history(k) = History{};
+                    pairs.set_in_contact(k, false);
+                }
+            }
+            continue;
+        }
+        const double inverse_mass_sum = static_cast<double>(inverse_mass[i]) + static_cast<double>(inverse_mass[j]);
+        if (inverse_mass_sum == 0.0) continue;  // two fixed particles: nothing can move
+        const double distance = std::sqrt(distance2);
+        if (!(distance > 0.0))
+            throw numerical_instability("accumulate_contact_forces: particles " + std::to_string(i) + " and " +
+                                        std::to_string(j) + " have coincident centres");
+        contact_kinematics kin;
+        if constexpr (rotation) {
+            auto w = state.angular_velocities();
+            auto inverse_inertia = state.inverse_inertias();
+            kin = pair_kinematics(separation, distance, radius[i], radius[j], v[i], v[j], w[i], w[j],
+                                  inverse_mass[i], inverse_mass[j], inverse_inertia[i], inverse_inertia[j]);
+        } else {
+            kin = pair_kinematics(separation, distance, radius[i], radius[j], v[i], v[j], vec3::Zero(),
+                                  vec3::Zero(), inverse_mass[i], inverse_mass[j], 0.0, 0.0);
+        }
+        const pair_properties& props = ids.empty() ? uniform : materials(ids[i], ids[j]);
+        contact_result r;
+        if constexpr (Law::has_history) {
+            r = law.template evaluate<rotation>(kin, props, pairs.history(k), dt);
+            pairs.set_in_contact(k, true);
+        } else {
+            no_history none_kept;
+            r = law.template evaluate<rotation>(kin, props, none_kept, dt);
+        }
+        f[i] += r.force;
+        f[j] -= r.force;
+        if constexpr (rotation) {
+            auto torque = state.torques();
+            torque[i] += r.torque_i;
+            torque[j] += r.torque_j;
+        }
+        detail::add_energy(out.energy, r);
+        ++out.contacts;
+    }
+    return out;
+}
+
+template <ContactState S, class Law, class History>
+contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span<plane_wall> walls,
+                                             wall_contact_list<History>& contacts, const material_table& materials,
+                                             const contact_options& options) {
+    detail::check_history_matches<Law, History>();
+    constexpr bool rotation = RotationalState<S>;
+    static_assert(rotation || !Law::needs_rotation,
+                  "agglo::accumulate_wall_forces: this contact law needs rotation (a rolling-resistance slot acts "
+                  "through spins and torques), but the particle state is not a RotationalState: give it "
+                  "angular_velocities(), torques() and inverse_inertias(), or put agglo::none in the Rolling slot");
+    auto x = state.positions();
+    auto v = state.velocities();
+    auto f = state.forces();
+    auto inverse_mass = state.inverse_masses();
+    auto radius = state.radii();
+    const std::size_t n = std::ranges::size(x);
+    detail::check_contact_options(options, n, materials);
+    for (const plane_wall& wall : walls)
+        if (wall.material() >= materials.size())
+            throw invalid_parameter("wall material", static_cast<double>(wall.material()),
+                                    "[0, " + detail::format_number(static_cast<double>(materials.size())) + ")");
+    contacts.update(x, radius, std::span<const plane_wall>(walls));
+
+    const double dt = options.dt;
+    const std::span<const material_id> ids = options.material_ids;
+    const double reach = Law::range_extension;
+    contact_forces_result out;
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        plane_wall& wall = walls[w];
+        const std::span<const std::uint32_t> near = contacts.particles(w);
+        vec3 on_particles = vec3::Zero();
+        for (std::size_t k = 0; k < near.size(); ++k) {
+            const std::uint32_t i = near[k];
+            const double overlap = static_cast<double>(radius[i]) - wall.signed_distance(x[i]);
+            if (overlap <= -reach) {
+                if constexpr (Law::has_history) contacts.history(w, k) = History{};
+                continue;
+            }
+            if (inverse_mass[i] == 0.0) continue;  // a fixed particle cannot be moved by the wall
+            contact_kinematics kin;
+            if constexpr (rotation) {
+                auto spin = state.angular_velocities();
+                auto inverse_inertia = state.inverse_inertias();
+                kin = wall_kinematics(wall.normal(), overlap, radius[i], v[i], wall.velocity(), spin[i],
+                                      inverse_mass[i], inverse_inertia[i]);
+            } else {
+                kin = wall_kinematics(wall.normal(), overlap, radius[i], v[i], wall.velocity(), vec3::Zero(),
+                                      inverse_mass[i], 0.0);
+            }
+            const pair_properties& props = materials(ids.empty() ? 0 : ids[i], wall.material());
+            contact_result r;
+            if constexpr (Law::has_history) {
+                r = law.template evaluate<rotation>(kin, props, contacts.history(w, k), dt);
+            } else {
+                no_history none_kept;
+                r = law.template evaluate<rotation>(kin, props, none_kept, dt);
+            }
+            f[i] += r.force;
+            on_particles += r.force;
+            if constexpr (rotation) {
+                auto torque = state.torques();
+                torque[i] += r.torque_i;
+            }
+            detail::add_energy(out.energy, r);
+            ++out.contacts;
+        }
+        wall.record_step(on_particles, dt);
+    }
+    return out;
+}
+
+}  // namespace agglo

@@ -1,0 +1,280 @@
+// Verlet pair list with a skin (Verlet 1967; Allen & Tildesley, "Computer simulation of liquids", section 5.3):
+// the candidate pairs i < j with |x_i - x_j| < r_i + r_j + skin, found through a uniform cell list and kept until
+// some particle has moved more than skin/2 since the build. Two particles that were farther apart than
+// r_i + r_j + skin cannot then have come into contact, so no contact is ever missed, and the list is rebuilt only
+// every skin / (2 v_max dt) steps.
+//
+// Pairs are stored contiguously in ascending (i, j) order, so the list is deterministic and the per-contact history
+// (tangential spring, rolling spring, ...) survives a rebuild by a sorted merge of old and new lists keyed by the
+// pair. History is stored only when History is not an empty type.
+//
+// Exclusions: pairs joined by an intact bond must not also feel a contact force. exclude(i, j) marks a pair (it
+// stays in the list, flagged, and its history is cleared); include(i, j) lifts the mark when the bond breaks, with
+// effect from the next force evaluation (no rebuild). The set of excluded pairs persists over rebuilds. Both calls
+// accept i and j in either order.
+//
+// Cost: update() O(N) per step (the displacement check); a rebuild O(N + P) besides the cell sweep (counting sort by
+// i, insertion sort of each short row, linear merges); exclude/include O(log P) (amortised O(log E) for the set).
+// Particle indices and radii must stay fixed between builds: call rebuild() after changing either.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <ranges>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+#include "agglo/contact/none.hpp"
+#include "agglo/core/error.hpp"
+#include "agglo/core/vec.hpp"
+#include "agglo/spatial/cell_list.hpp"
+
+namespace agglo {
+
+struct index_pair {
+    std::uint32_t i = 0;  // i < j
+    std::uint32_t j = 0;
+};
+
+namespace detail {
+[[nodiscard]] constexpr std::uint64_t pair_key(std::uint32_t i, std::uint32_t j) noexcept {
+    return (static_cast<std::uint64_t>(i) << 32) | j;
+}
+[[nodiscard]] constexpr std::uint64_t ordered_pair_key(std::uint32_t a, std::uint32_t b) noexcept {
+    return a < b ? pair_key(a, b) : pair_key(b, a);
+}
+
+// Largest squared displacement test: true when some position moved more than `limit` from its reference.
+template <class Positions>
+[[nodiscard]] bool moved_more_than(const Positions& positions, const std::vector<vec3>& reference, double limit) {
+    const double limit2 = limit * limit;
+    const std::size_t n = reference.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const vec3& p = positions[i];
+        if ((p - reference[i]).squaredNorm() > limit2) return true;
+    }
+    return false;
+}
+
+// Empty storage for history types that carry nothing.
+template <class History, bool Store = !std::is_empty_v<History>>
+struct history_storage {
+    std::vector<History> values;
+};
+template <class History>
+struct history_storage<History, false> {};
+}  // namespace detail
+
+template <class History = no_history>
+class pair_list {
+public:
+    using history_type = History;
+    static constexpr bool stores_history = !std::is_empty_v<History>;
+    static constexpr std::size_t npos = std::numeric_limits<std::size_t>::max();
+
+    // skin: extra reach beyond touching, m, > 0. Larger skins rebuild less often but hold more candidate pairs.
+    explicit pair_list(double skin) : skin_(skin) { require_positive("skin", skin); }
+
+    // Rebuilds when needed (first call, a changed particle count, or some particle displaced by more than
+    // skin/2 since the last build). Positions: random-access range of vec3 (m); radii: of double (m).
+    // Returns true when it rebuilt.
+    template <class Positions, class Radii>
+    bool update(const Positions& positions, const Radii& radii) {
+        const std::size_t n = std::ranges::size(positions);
+        if (built_ && n == reference_.size() && !detail::moved_more_than(positions, reference_, 0.5 * skin_))
+            return false;
+        rebuild(positions, radii);
+        return true;
+    }
+
+    // Unconditional rebuild, keeping the history of every pair that remains a candidate.
+    template <class Positions, class Radii>
+    void rebuild(const Positions& positions, const Radii& radii) {
+        const std::size_t n = std::ranges::size(positions);
+        if (std::ranges::size(radii) != n)
+            throw invalid_parameter("radii", static_cast<double>(std::ranges::size(radii)),
+                                    "one radius per position (" + detail::format_number(static_cast<double>(n)) + ")");
+        if (n > std::numeric_limits<std::uint32_t>::max())
+            throw invalid_parameter("particle count", static_cast<double>(n), "[0, 2^32)");
+        reference_.resize(n);
+        double max_radius = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+            reference_[i] = positions[i];
+            const double r = radii[i];
+            if (!(r > 0.0) || !std::isfinite(r)) throw invalid_parameter("radius", r, "(0, inf)");
+            max_radius = std::max(max_radius, r);
+        }
+        collect_candidates(radii, max_radius);
+        sort_candidates(n);
+        carry_over_history();
+        apply_exclusions();
+        built_ = true;
+        ++rebuilds_;
+    }
+
+    [[nodiscard]] std::size_t size() const noexcept { return pairs_.size(); }
+    [[nodiscard]] std::span<const index_pair> pairs() const noexcept { return pairs_; }
+    [[nodiscard]] const index_pair& operator[](std::size_t k) const noexcept { return pairs_[k]; }
+    [[nodiscard]] bool excluded(std::size_t k) const noexcept { return (flags_[k] & excluded_flag) != 0; }
+    // Whether the driver evaluated pair k as touching in the last step: only such pairs can hold history that
+    // needs a reset when they separate, which spares a history write per idle candidate and step.
+    [[nodiscard]] bool in_contact(std::size_t k) const noexcept { return (flags_[k] & contact_flag) != 0; }
+    void set_in_contact(std::size_t k, bool touching) noexcept {
+        flags_[k] = static_cast<std::uint8_t>(touching ? flags_[k] | contact_flag : flags_[k] & ~contact_flag);
+    }
+    [[nodiscard]] History& history(std::size_t k) noexcept
+        requires stores_history
+    {
+        return history_.values[k];
+    }
+    [[nodiscard]] const History& history(std::size_t k) const noexcept
+        requires stores_history
+    {
+        return history_.values[k];
+    }
+    // Index of pair (a, b) in the current list, or npos.
+    [[nodiscard]] std::size_t find(std::uint32_t a, std::uint32_t b) const noexcept {
+        const std::uint64_t key = detail::ordered_pair_key(a, b);
+        const auto it = std::lower_bound(pairs_.begin(), pairs_.end(), key, [](const index_pair& p, std::uint64_t k) {
+            return detail::pair_key(p.i, p.j) < k;
+        });
+        if (it == pairs_.end() || detail::pair_key(it->i, it->j) != key) return npos;
+        return static_cast<std::size_t>(it - pairs_.begin());
+    }
+
+    // Pair (a, b) gets no contact force until include(a, b). Its contact history is cleared.
+    void exclude(std::uint32_t a, std::uint32_t b) {
+        if (a == b) throw invalid_parameter("exclude", "a particle cannot be excluded from itself");
+        const std::uint64_t key = detail::ordered_pair_key(a, b);
+        if (exclusions_.empty() || key > exclusions_.back()) {
+            exclusions_.push_back(key);
+        } else if (key != exclusions_.back()) {
+            exclusions_.push_back(key);
+            exclusions_sorted_ = false;
+        }
+        const std::size_t k = find(a, b);
+        if (k != npos) {
+            flags_[k] = excluded_flag;
+            if constexpr (stores_history) history_.values[k] = History{};
+        }
+    }
+    // Lifts the exclusion of pair (a, b) (a no-op if it was not excluded).
+    void include(std::uint32_t a, std::uint32_t b) {
+        sort_exclusions();
+        const std::uint64_t key = detail::ordered_pair_key(a, b);
+        const auto it = std::lower_bound(exclusions_.begin(), exclusions_.end(), key);
+        if (it == exclusions_.end() || *it != key) return;
+        exclusions_.erase(it);
+        const std::size_t k = find(a, b);
+        if (k != npos) flags_[k] = 0;
+    }
+    [[nodiscard]] bool is_excluded(std::uint32_t a, std::uint32_t b) {
+        sort_exclusions();
+        return std::binary_search(exclusions_.begin(), exclusions_.end(), detail::ordered_pair_key(a, b));
+    }
+    [[nodiscard]] std::size_t exclusion_count() {
+        sort_exclusions();
+        return exclusions_.size();
+    }
+    void clear_exclusions() noexcept {
+        exclusions_.clear();
+        exclusions_sorted_ = true;
+        for (auto& f : flags_) f = static_cast<std::uint8_t>(f & ~excluded_flag);
+    }
+
+    [[nodiscard]] double skin() const noexcept { return skin_; }
+    [[nodiscard]] std::uint64_t rebuilds() const noexcept { return rebuilds_; }
+
+private:
+    template <class Radii>
+    void collect_candidates(const Radii& radii, double max_radius) {
+        candidates_.clear();
+        if (reference_.size() < 2) return;
+        cells_.build(reference_, 2.0 * max_radius + skin_);
+        cells_.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) {
+            const double reach = static_cast<double>(radii[a]) + static_cast<double>(radii[b]) + skin_;
+            if ((reference_[a] - reference_[b]).squaredNorm() < reach * reach)
+                candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
+        });
+    }
+
+    // Counting sort by i, then insertion sort of each row by j: O(P) for the short rows of a contact network.
+    void sort_candidates(std::size_t n) {
+        row_start_.assign(n + 1, 0);
+        for (const index_pair& p : candidates_) ++row_start_[p.i + 1];
+        for (std::size_t i = 0; i < n; ++i) row_start_[i + 1] += row_start_[i];
+        fresh_.resize(candidates_.size());
+        row_fill_.assign(row_start_.begin(), row_start_.end() - 1);
+        for (const index_pair& p : candidates_) fresh_[row_fill_[p.i]++] = p;
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::size_t b = row_start_[i], e = row_start_[i + 1];
+            for (std::size_t a = b + 1; a < e; ++a) {
+                const index_pair x = fresh_[a];
+                std::size_t c = a;
+                while (c > b && fresh_[c - 1].j > x.j) {
+                    fresh_[c] = fresh_[c - 1];
+                    --c;
+                }
+                fresh_[c] = x;
+            }
+        }
+    }
+
+    // Sorted merge of the previous list into the new one: history follows its pair.
+    void carry_over_history() {
+        if constexpr (stores_history) fresh_history_.assign(fresh_.size(), History{});
+        fresh_flags_.assign(fresh_.size(), 0);
+        std::size_t old = 0;
+        for (std::size_t k = 0; k < fresh_.size() && old < pairs_.size(); ++k) {
+            const std::uint64_t key = detail::pair_key(fresh_[k].i, fresh_[k].j);
+            while (old < pairs_.size() && detail::pair_key(pairs_[old].i, pairs_[old].j) < key) ++old;
+            if (old < pairs_.size() && detail::pair_key(pairs_[old].i, pairs_[old].j) == key) {
+                if constexpr (stores_history) fresh_history_[k] = history_.values[old];
+                fresh_flags_[k] = static_cast<std::uint8_t>(flags_[old] & contact_flag);
+            }
+        }
+        if constexpr (stores_history) history_.values.swap(fresh_history_);
+        flags_.swap(fresh_flags_);
+        pairs_.swap(fresh_);
+    }
+
+    void apply_exclusions() {
+        sort_exclusions();
+        std::size_t e = 0;
+        for (std::size_t k = 0; k < pairs_.size() && e < exclusions_.size(); ++k) {
+            const std::uint64_t key = detail::pair_key(pairs_[k].i, pairs_[k].j);
+            while (e < exclusions_.size() && exclusions_[e] < key) ++e;
+            if (e < exclusions_.size() && exclusions_[e] == key) {
+                flags_[k] = excluded_flag;
+                if constexpr (stores_history) history_.values[k] = History{};
+            }
+        }
+    }
+
+    void sort_exclusions() {
+        if (exclusions_sorted_) return;
+        std::sort(exclusions_.begin(), exclusions_.end());
+        exclusions_.erase(std::unique(exclusions_.begin(), exclusions_.end()), exclusions_.end());
+        exclusions_sorted_ = true;
+    }
+
+    double skin_;
+    bool built_ = false;
+    std::uint64_t rebuilds_ = 0;
+    std::vector<vec3> reference_;
+    cell_list cells_;
+    std::vector<index_pair> candidates_, fresh_, pairs_;
+    std::vector<std::size_t> row_start_, row_fill_;
+    static constexpr std::uint8_t excluded_flag = 1, contact_flag = 2;
+    std::vector<std::uint8_t> flags_, fresh_flags_;
+    [[no_unique_address]] detail::history_storage<History> history_;
+    std::vector<History> fresh_history_;
+    std::vector<std::uint64_t> exclusions_;
+    bool exclusions_sorted_ = true;
+};
+
+}  // namespace agglo

@@ -1,0 +1,128 @@
+// The Verlet pair list against brute force on a shaken polydisperse system, after every step: it never misses a
+// contact, it rebuilds rarely, history follows its pair over rebuilds, and exclusions persist.
+#include <catch2/catch.hpp>
+
+#include <agglo/core/random.hpp>
+#include <agglo/core/vec.hpp>
+#include <agglo/spatial/pair_list.hpp>
+
+#include <cstdint>
+#include <set>
+#include <utility>
+#include <vector>
+
+namespace {
+struct tag_history {
+    std::uint64_t key = 0;  // the pair it was written for
+    std::uint64_t since = 0;  // step at which this contact began
+};
+
+std::uint64_t key(std::uint32_t i, std::uint32_t j) { return (std::uint64_t{i} << 32) | j; }
+}  // namespace
+
+TEST_CASE("pair_list_vs_bruteforce: a shaken system never misses a contact and keeps contact history") {
+    agglo::rng g(2024);
+    const std::size_t n = 400;
+    const double box = 4e-3;
+    std::vector<agglo::vec3> x(n), v(n);
+    std::vector<double> r(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        x[i] = agglo::vec3(g.uniform(0, box), g.uniform(0, box), g.uniform(0, box));
+        r[i] = g.uniform(1e-4, 3e-4);
+        v[i] = g.in_unit_ball();
+    }
+    const double dt = 2e-6, skin = 5e-5;  // max speed 1 m/s: at most 2e-6 m per step, rebuild every >= 12 steps
+    agglo::pair_list<tag_history> pairs(skin);
+    std::set<std::pair<std::uint32_t, std::uint32_t>> excluded_pairs;
+    std::set<std::uint64_t> touching_before;
+    const int steps = 600;
+    std::size_t checked_contacts = 0, carried = 0;
+    std::uint64_t just_included = 0;  // its history starts afresh
+    for (int step = 0; step < steps; ++step) {
+        pairs.update(x, r);
+        // Brute force: every touching pair.
+        std::set<std::uint64_t> touching;
+        for (std::uint32_t i = 0; i < n; ++i)
+            for (std::uint32_t j = i + 1; j < n; ++j)
+                if ((x[i] - x[j]).norm() < r[i] + r[j]) touching.insert(key(i, j));
+        std::set<std::uint64_t> listed;
+        for (std::size_t k = 0; k < pairs.size(); ++k) {
+            const auto& p = pairs[k];
+            REQUIRE(p.i < p.j);
+            if (k > 0) REQUIRE(key(pairs[k - 1].i, pairs[k - 1].j) < key(p.i, p.j));  // sorted, no duplicates
+            REQUIRE(pairs.excluded(k) == (excluded_pairs.count({p.i, p.j}) == 1));
+            const bool touches = (x[p.i] - x[p.j]).norm() < r[p.i] + r[p.j];
+            if (pairs.excluded(k)) {  // the driver skips it: no force, no history
+                if (touches) listed.insert(key(p.i, p.j));
+                continue;
+            }
+            if (!touches) {
+                pairs.history(k) = {};  // as the driver does for candidates out of contact
+                continue;
+            }
+            listed.insert(key(p.i, p.j));
+            auto& h = pairs.history(k);
+            if (h.key == 0) {
+                // A contact that was already touching in the previous step must have kept its history.
+                REQUIRE((touching_before.count(key(p.i, p.j)) == 0 || just_included == key(p.i, p.j)));
+                h = {key(p.i, p.j), static_cast<std::uint64_t>(step)};
+            } else {
+                REQUIRE(h.key == key(p.i, p.j));
+                ++carried;
+            }
+        }
+        REQUIRE(listed == touching);
+        checked_contacts += touching.size();
+        touching_before = touching;
+        // Shake: random velocity changes, reflected at the box walls; exclude or re-include a few pairs.
+        for (std::size_t i = 0; i < n; ++i) {
+            v[i] = 0.7 * v[i] + 0.3 * g.in_unit_ball();
+            x[i] += dt * v[i];
+            for (int d = 0; d < 3; ++d)
+                if (x[i][d] < 0 || x[i][d] > box) v[i][d] = -v[i][d];
+        }
+        if (step % 50 == 10 && pairs.size() > 0) {
+            const auto& p = pairs[g.below(pairs.size())];
+            pairs.exclude(p.j, p.i);
+            excluded_pairs.insert({p.i, p.j});
+        }
+        if (step % 120 == 100 && !excluded_pairs.empty()) {
+            const auto p = *excluded_pairs.begin();
+            pairs.include(p.first, p.second);
+            excluded_pairs.erase(excluded_pairs.begin());
+            just_included = key(p.first, p.second);
+        } else {
+            just_included = 0;
+        }
+    }
+    CHECK(checked_contacts > 1000);
+    CHECK(carried > 1000);
+    INFO("rebuilds: " << pairs.rebuilds());
+    CHECK(pairs.rebuilds() > 1);
+    CHECK(pairs.rebuilds() < steps / 10);
+    CHECK(pairs.exclusion_count() == excluded_pairs.size());
+}
+
+TEST_CASE("pair_list: excluded contacts flag every listed excluded pair (brute force on the mask)") {
+    // The excluded mask touches every listed excluded pair, and exclusions made before the pair is in the list
+    // apply when it enters.
+    std::vector<agglo::vec3> x{{0, 0, 0}, {1.5, 0, 0}, {10, 0, 0}};
+    std::vector<double> r{1, 1, 1};
+    agglo::pair_list<> pairs(0.5);
+    pairs.exclude(0, 2);
+    pairs.exclude(1, 0);
+    pairs.exclude(0, 1);  // duplicates are harmless
+    pairs.update(x, r);
+    REQUIRE(pairs.size() == 1);
+    CHECK(pairs.excluded(0));
+    x[2] = agglo::vec3(-1.2, 0, 0);  // moves next to 0: a rebuild brings (0, 2) in, already excluded
+    CHECK(pairs.update(x, r));
+    REQUIRE(pairs.find(0, 2) != agglo::pair_list<>::npos);
+    CHECK(pairs.excluded(pairs.find(2, 0)));
+    pairs.include(2, 0);
+    CHECK_FALSE(pairs.excluded(pairs.find(0, 2)));
+    CHECK(pairs.exclusion_count() == 1);
+    CHECK_FALSE(pairs.update(x, r));  // nothing moved: no rebuild
+    CHECK_THROWS_AS(agglo::pair_list<>(0.0), agglo::invalid_parameter);
+    CHECK_THROWS_AS(pairs.exclude(1, 1), agglo::invalid_parameter);
+}
