@@ -1,0 +1,111 @@
+// The elastic, breakable solid bond of the bonded-particle model (Potyondy & Cundall 2004, "A bonded-particle model
+// for rock", Int. J. Rock Mech. Min. Sci. 41:1329; MUSEN's "elastic bond"; docs: physics.md section 4).
+//
+// A bond is a cylinder of binder of radius R_b between two particle centres, with reference length L0 (the centre
+// distance when it was made). Its cross-section has
+//     A = pi R_b^2,   I = pi R_b^4 / 4 (bending),   J = 2 I (polar)
+// and, with G_b = E_b / (2 (1 + nu_b)), the stiffnesses
+//     normal k_n = E_b A / L0 (N/m),   shear k_t = G_b A / L0 (N/m),
+//     torsion k_tor = G_b J / L0 (N m/rad),   bending k_bend = E_b I / L0 (N m/rad).
+// The normal force follows the total stretch, F_n = k_n (L - L0) (positive in tension, pulling the particles
+// together); the shear force and the bending and twisting moments are incremental (accumulated from the relative
+// motion at the bond and turned with it; the update itself lives in forces/bond_forces.hpp).
+// Break criterion (Potyondy & Cundall Eq. 12, as in MUSEN):
+//     sigma = F_n / A + |M_bend| R_b / I >= sigma_c    (tensile; a compressed bond has F_n < 0 here)
+//     tau   = |F_t| / A + |M_twist| R_b / J >= tau_c   (shear)
+// Elastic energy stored in a bond:
+//     U = k_n (L - L0)^2 / 2 + |F_t|^2 / (2 k_t) + M_twist^2 / (2 k_tor) + |M_bend|^2 / (2 k_bend).
+// Optional stiffness-proportional damping with time constant beta adds -beta k u for each mode (u its relative
+// rate); MUSEN's bond has none, hence the default beta = 0. Every function here is O(1).
+#pragma once
+
+#include <cmath>
+#include <numbers>
+
+#include "agglo/core/error.hpp"
+
+namespace agglo {
+
+struct solid_bond_parameters {
+    double youngs_modulus = 4e8;    // E_b, Pa (the paper's HPMC binder)
+    double poisson_ratio = 0.3;     // nu_b, in (-1, 0.5]; not given by the paper, 0.3 chosen (physics.md section 1)
+    double tensile_strength = 5e7;  // sigma_c, Pa (the paper's bond strength)
+    double shear_strength = 5e7;    // tau_c, Pa
+    double damping_time = 0.0;      // beta, s: stiffness-proportional damping; 0 = undamped, as MUSEN
+};
+
+struct bond_section {
+    double area;           // A, m^2
+    double inertia;        // I, m^4 (second moment about a diameter)
+    double polar_inertia;  // J = 2 I, m^4
+};
+
+struct bond_stiffness {
+    double normal;   // k_n, N/m
+    double shear;    // k_t, N/m
+    double torsion;  // k_tor, N m/rad
+    double bending;  // k_bend, N m/rad
+};
+
+struct bond_stresses {
+    double tensile;  // sigma, Pa (signed: negative when compression outweighs bending)
+    double shear;    // tau, Pa
+};
+
+class solid_bond {
+public:
+    explicit solid_bond(const solid_bond_parameters& p = {}) : p_(p) {
+        require_positive("youngs_modulus", p.youngs_modulus);
+        require_left_open("poisson_ratio", p.poisson_ratio, -1.0, 0.5);
+        require_positive("tensile_strength", p.tensile_strength);
+        require_positive("shear_strength", p.shear_strength);
+        require_non_negative("damping_time", p.damping_time);
+    }
+
+    [[nodiscard]] const solid_bond_parameters& parameters() const noexcept { return p_; }
+    [[nodiscard]] double youngs_modulus() const noexcept { return p_.youngs_modulus; }
+    [[nodiscard]] double shear_modulus() const noexcept { return p_.youngs_modulus / (2.0 * (1.0 + p_.poisson_ratio)); }
+    [[nodiscard]] double tensile_strength() const noexcept { return p_.tensile_strength; }
+    [[nodiscard]] double shear_strength() const noexcept { return p_.shear_strength; }
+    [[nodiscard]] double damping_time() const noexcept { return p_.damping_time; }
+
+    [[nodiscard]] static bond_section section(double radius) noexcept {
+        const double area = std::numbers::pi * radius * radius;
+        const double inertia = 0.25 * area * radius * radius;
+        return {area, inertia, 2.0 * inertia};
+    }
+
+    [[nodiscard]] bond_stiffness stiffness(double radius, double reference_length) const noexcept {
+        const bond_section s = section(radius);
+        const double e = youngs_modulus() / reference_length;
+        const double g = shear_modulus() / reference_length;
+        return {e * s.area, g * s.area, g * s.polar_inertia, e * s.inertia};
+    }
+
+    // normal_force: F_n, N, positive in tension; shear_force, bending_moment, twisting_moment: magnitudes.
+    [[nodiscard]] static bond_stresses stresses(double radius, double normal_force, double shear_force,
+                                                double bending_moment, double twisting_moment) noexcept {
+        const bond_section s = section(radius);
+        return {normal_force / s.area + std::abs(bending_moment) * radius / s.inertia,
+                std::abs(shear_force) / s.area + std::abs(twisting_moment) * radius / s.polar_inertia};
+    }
+
+    [[nodiscard]] bool breaks_in_tension(const bond_stresses& s) const noexcept {
+        return s.tensile >= tensile_strength();
+    }
+    [[nodiscard]] bool breaks_in_shear(const bond_stresses& s) const noexcept { return s.shear >= shear_strength(); }
+
+    // stretch = L - L0 (m); the squared magnitudes of the stored shear force (N^2) and bending moment (N^2 m^2);
+    // the twisting moment (N m). Returns J.
+    [[nodiscard]] double elastic_energy(double radius, double reference_length, double stretch, double shear_force_sq,
+                                        double bending_moment_sq, double twisting_moment) const noexcept {
+        const bond_stiffness k = stiffness(radius, reference_length);
+        return 0.5 * (k.normal * stretch * stretch + shear_force_sq / k.shear +
+                      twisting_moment * twisting_moment / k.torsion + bending_moment_sq / k.bending);
+    }
+
+private:
+    solid_bond_parameters p_;
+};
+
+}  // namespace agglo

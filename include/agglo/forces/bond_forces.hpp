@@ -1,0 +1,405 @@
+// The solid-bond force driver: evaluates every intact bond of a bond_state (bonds/bond_state.hpp) under the
+// solid_bond law (bonds/solid_bond.hpp; Potyondy & Cundall 2004; physics.md section 4), adds the forces and torques
+// to both particles, decides which bonds break, and only then removes them (two-phase, so the result does not depend
+// on the order of the bonds). A bond that breaks at time t still acts at t and is gone from the next step.
+//
+// Kinematics, for d = x_i - x_j (axis n = d / |d|) and the bond point at the middle of the centre line:
+//   - normal force on i: -k_n (|d| - L0) n (total stretch);
+//   - shear: the relative displacement of the bond point over the step is
+//         du = [d(t) - d(t - dt)] - dt (w_i + w_j) x d_mid / 2,    d_mid = (d(t) + d(t - dt)) / 2,
+//     its part normal to the mid-step axis adds -k_t du_t to the stored shear force;
+//   - bending and twisting: the relative rotation dt (w_i - w_j) split about the mid-step axis adds -k_bend and
+//     -k_tor times it to the stored moments;
+//   - the stored vectors are turned with the bond: by the minimal rotation from the previous axis to the mid-step
+//     axis, by the mean axial spin dt (w_i + w_j) . n / 2 about it, incremented there, then turned on to the current
+//     axis (a Strang-type split of dF/dt = Omega x F - k_t u_t).
+// The shear force acts at the bond point, so particle i gets the torque (-d/2) x F and j the torque (d/2) x (-F): the
+// same vector. Total force and total angular momentum are therefore conserved to rounding.
+//
+// Time integration (integrate/leapfrog.hpp): call this inside the force callable with time = integrator.time() and
+// dt = integrator.dt(). The positions are at t and the velocities and spins at t - dt/2, so the translation increment
+// is exact and the spin terms are mid-point rules: the undamped bond is second order in dt (tests/unit/
+// bonded_cluster.cpp measures it). The first call after creation takes no increment, since no time has passed.
+// Damping (damping_time > 0) uses those half-step rates and is first order in the damping term only.
+//
+// Cost: O(intact bonds) per call, no allocation (the break log grows only when bonds break). Chunks of 256 bonds go
+// through three passes: gather the particles' kinematics into arrays that stay in L1 cache, evaluate the law on
+// them (vectorised and branch-free: breaks are a mask), scatter forces and torques. The damped variant keeps an
+// energy sum and is not vectorised.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <numbers>
+#include <ranges>
+#include <span>
+
+#include "agglo/bonds/bond_state.hpp"
+#include "agglo/bonds/solid_bond.hpp"
+#include "agglo/core/concepts.hpp"
+#include "agglo/core/error.hpp"
+#include "agglo/core/vec.hpp"
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
+#if defined(__clang__)
+#define AGGLO_DETAIL_INDEPENDENT_ITERATIONS _Pragma("clang loop vectorize(assume_safety)")
+#elif defined(__GNUC__)
+#define AGGLO_DETAIL_INDEPENDENT_ITERATIONS _Pragma("GCC ivdep")
+#else
+#define AGGLO_DETAIL_INDEPENDENT_ITERATIONS
+#endif
+
+namespace agglo {
+
+struct bond_forces_result {
+    // The bonds that broke in this call, in creation order; i and j tell a contact pair list which pairs may touch
+    // again. Valid until the next call on the same bond_state.
+    std::span<const bond_break> broken;
+    double dissipated_energy = 0.0;  // J, by bond damping in this step
+};
+
+namespace detail {
+
+// x[k] = 1 / sqrt(x[k]) with IEEE square roots, in the widest SIMD the build targets. A std::sqrt in a loop keeps
+// GCC from vectorising it (its errno branch) unless -fno-math-errno is given, which a header cannot impose.
+inline void inverse_square_roots(double* x, std::size_t n) noexcept {
+    std::size_t k = 0;
+#if defined(__AVX512F__)
+    // The masked form with every lane set: GCC 12 warns falsely (-Wmaybe-uninitialized) inside _mm512_sqrt_pd.
+    for (; k + 8 <= n; k += 8) {
+        const __m512d v = _mm512_loadu_pd(x + k);
+        _mm512_storeu_pd(x + k, _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_mask_sqrt_pd(v, 0xFF, v)));
+    }
+#elif defined(__AVX__)
+    for (; k + 4 <= n; k += 4)
+        _mm256_storeu_pd(x + k, _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(_mm256_loadu_pd(x + k))));
+#elif defined(__SSE2__)
+    for (; k + 2 <= n; k += 2) _mm_storeu_pd(x + k, _mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd(_mm_loadu_pd(x + k))));
+#endif
+    for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
+}
+
+// Bonds are processed in chunks whose kinematics and loads stay in L1 cache between the passes (12 arrays of
+// 256 doubles = 24 KiB, on the stack).
+inline constexpr std::size_t bond_chunk_size = 256;
+struct bond_chunk {
+    // On gathering: [0..2] d = x_i - x_j, [3..5] w_i + w_j, [6..8] w_i - w_j; after evaluation: [0..2] the force on i,
+    // [3..5] its torque about either centre (the same for i and j), [6..8] the bond's moment on i (j gets minus it).
+    // [9] 1/|d|, [10] 1/|n + n_prev|, [11] the break code (0 intact, else the bond_break_criterion bits set).
+    alignas(64) double v[12][bond_chunk_size];
+};
+
+struct bond_state_access {
+    static const auto& i(const bond_state& b) { return b.i_; }
+    static const auto& j(const bond_state& b) { return b.j_; }
+    static bool& evaluated(bond_state& b) { return b.evaluated_; }
+    static double& dissipated(bond_state& b) { return b.dissipated_energy_; }
+
+    // Logs and removes the bonds whose break code is set (stable, so creation order is kept).
+    static std::span<const bond_break> apply_breaks(bond_state& b, const solid_bond& law, double time) {
+        const std::size_t n = b.size();
+        const std::size_t logged = b.breaks_.size();
+        std::size_t kept = 0;
+        for (std::size_t k = 0; k < n; ++k) {
+            if (b.break_code_[k] != 0.0) {
+                const vec3 d(b.previous_[0][k], b.previous_[1][k], b.previous_[2][k]);
+                const double shear_sq = b.shear_force(k).squaredNorm();
+                const double bend_sq = b.bending_moment(k).squaredNorm();
+                const double energy = law.elastic_energy(b.radius_[k], b.length0_[k], d.norm() - b.length0_[k],
+                                                         shear_sq, bend_sq, b.twist_[k]);
+                const auto criterion = (static_cast<int>(b.break_code_[k]) & 1) != 0 ? bond_break_criterion::tensile
+                                                                                     : bond_break_criterion::shear;
+                b.breaks_.push_back({time, b.id_[k], b.i_[k], b.j_[k], criterion, energy});
+                b.released_energy_ += energy;
+                continue;
+            }
+            if (kept != k) {
+                b.i_[kept] = b.i_[k];
+                b.j_[kept] = b.j_[k];
+                b.id_[kept] = b.id_[k];
+                b.radius_[kept] = b.radius_[k];
+                b.length0_[kept] = b.length0_[k];
+                b.area_over_length0_[kept] = b.area_over_length0_[k];
+                b.inverse_previous_length_[kept] = b.inverse_previous_length_[k];
+                for (int c = 0; c < 3; ++c) {
+                    b.previous_[c][kept] = b.previous_[c][k];
+                    b.shear_[c][kept] = b.shear_[c][k];
+                    b.bend_[c][kept] = b.bend_[c][k];
+                }
+                b.twist_[kept] = b.twist_[k];
+            }
+            ++kept;
+        }
+        b.i_.resize(kept);
+        b.j_.resize(kept);
+        b.id_.resize(kept);
+        b.radius_.resize(kept);
+        b.length0_.resize(kept);
+        b.area_over_length0_.resize(kept);
+        b.inverse_previous_length_.resize(kept);
+        for (int c = 0; c < 3; ++c) {
+            b.previous_[c].resize(kept);
+            b.shear_[c].resize(kept);
+            b.bend_[c].resize(kept);
+        }
+        b.twist_.resize(kept);
+        b.break_code_.resize(kept);
+        return std::span<const bond_break>(b.breaks_).subspan(logged);
+    }
+
+    // The law on bonds [begin, begin + m) of b, whose kinematics are in c (see bond_chunk). Returns the energy
+    // damping dissipated (J) and sets any_break when a bond of the chunk is to break.
+    template <bool Damped>
+    static double evaluate(bond_state& b, const solid_bond& law, std::size_t begin, std::size_t m, bond_chunk& c,
+                           double spin_dt, double dt, bool& any_break) {
+        double* const d0 = c.v[0];
+        double* const d1 = c.v[1];
+        double* const d2 = c.v[2];
+        double* const s0 = c.v[3];
+        double* const s1 = c.v[4];
+        double* const s2 = c.v[5];
+        double* const r0 = c.v[6];
+        double* const r1 = c.v[7];
+        double* const r2 = c.v[8];
+        double* const inv_length_of = c.v[9];
+        double* const inv_half_of = c.v[10];
+        double* const p0 = b.previous_[0].data() + begin;
+        double* const p1 = b.previous_[1].data() + begin;
+        double* const p2 = b.previous_[2].data() + begin;
+        double* const inv_prev_of = b.inverse_previous_length_.data() + begin;
+        double* const f0 = b.shear_[0].data() + begin;
+        double* const f1 = b.shear_[1].data() + begin;
+        double* const f2 = b.shear_[2].data() + begin;
+        double* const m0 = b.bend_[0].data() + begin;
+        double* const m1 = b.bend_[1].data() + begin;
+        double* const m2 = b.bend_[2].data() + begin;
+        double* const tw = b.twist_.data() + begin;
+        const double* const radius = b.radius_.data() + begin;
+        const double* const length0 = b.length0_.data() + begin;
+        const double* const area_over_length0 = b.area_over_length0_.data() + begin;
+        double* const code = b.break_code_.data() + begin;
+
+        // The inverse lengths of d and of n + n_prev (|n + n_prev|^2 = 2 + 2 n . n_prev) are taken before the main
+        // loop so that it holds no square root (see inverse_square_roots); 1/|d_prev| is kept from the last call.
+        AGGLO_DETAIL_INDEPENDENT_ITERATIONS
+        for (std::size_t k = 0; k < m; ++k) inv_length_of[k] = d0[k] * d0[k] + d1[k] * d1[k] + d2[k] * d2[k];
+        inverse_square_roots(inv_length_of, m);
+        AGGLO_DETAIL_INDEPENDENT_ITERATIONS
+        for (std::size_t k = 0; k < m; ++k)
+            inv_half_of[k] =
+                2.0 + 2.0 * (d0[k] * p0[k] + d1[k] * p1[k] + d2[k] * p2[k]) * inv_length_of[k] * inv_prev_of[k];
+        inverse_square_roots(inv_half_of, m);
+        unsigned non_finite = 0;
+        AGGLO_DETAIL_INDEPENDENT_ITERATIONS
+        for (std::size_t k = 0; k < m; ++k) non_finite |= !(inv_length_of[k] * inv_half_of[k] * 0.0 == 0.0);
+        if (non_finite != 0)
+            throw numerical_instability(
+                "accumulate_bond_forces: a bond's particles coincide or its axis reversed within one step");
+
+        const double youngs = law.youngs_modulus();
+        const double shear_modulus = law.shear_modulus();
+        const double sigma_pi = law.tensile_strength() * std::numbers::pi;
+        const double tau_pi = law.shear_strength() * std::numbers::pi;
+        const double h = spin_dt;
+        const double beta_per_dt = law.damping_time() / dt;
+        double dissipated = 0.0;
+
+        AGGLO_DETAIL_INDEPENDENT_ITERATIONS
+        for (std::size_t k = 0; k < m; ++k) {
+            const double dx = d0[k], dy = d1[k], dz = d2[k];
+            const double px = p0[k], py = p1[k], pz = p2[k];
+            const double sx = s0[k], sy = s1[k], sz = s2[k];
+            const double inv_length = inv_length_of[k];
+            const double length = (dx * dx + dy * dy + dz * dz) * inv_length;
+            const double nx = dx * inv_length, ny = dy * inv_length, nz = dz * inv_length;
+            const double inv_prev = inv_prev_of[k];
+            const double ox = px * inv_prev, oy = py * inv_prev, oz = pz * inv_prev;
+            const double inv_half = inv_half_of[k];
+            const double ax = (nx + ox) * inv_half, ay = (ny + oy) * inv_half, az = (nz + oz) * inv_half;  // mid-step
+            // For v normal to unit a, the minimal rotation taking a to unit b is v - (v.b) (a + b) / (1 + a.b). The
+            // mid-step axis bisects n_prev and n, so both half rotations have a.b = |n + n_prev| / 2.
+            const double q = 1.0 / (1.0 + 0.5 / inv_half);
+
+            double fx = f0[k], fy = f1[k], fz = f2[k];
+            double mx = m0[k], my = m1[k], mz = m2[k];
+            const double ex = ox + ax, ey = oy + ay, ez = oz + az;
+            const double cf = (fx * ax + fy * ay + fz * az) * q;
+            fx -= cf * ex, fy -= cf * ey, fz -= cf * ez;
+            const double cm = (mx * ax + my * ay + mz * az) * q;
+            mx -= cm * ex, my -= cm * ey, mz -= cm * ez;
+
+            // Mean axial spin: Cayley form of the rotation by phi = h (w_i + w_j) . a / 2, which keeps |F| exact.
+            const double t = 0.25 * h * (sx * ax + sy * ay + sz * az);
+            const double inv_den = 1.0 / (1.0 + t * t);
+            const double co = (1.0 - t * t) * inv_den, si = 2.0 * t * inv_den;
+            const double fx1 = co * fx + si * (ay * fz - az * fy);
+            const double fy1 = co * fy + si * (az * fx - ax * fz);
+            const double fz1 = co * fz + si * (ax * fy - ay * fx);
+            const double mx1 = co * mx + si * (ay * mz - az * my);
+            const double my1 = co * my + si * (az * mx - ax * mz);
+            const double mz1 = co * mz + si * (ax * my - ay * mx);
+
+            // Relative displacement of the bond point: the centres' increment less the spins' sweep of the arm.
+            const double gx = dx + px, gy = dy + py, gz = dz + pz;
+            const double w = 0.25 * h;
+            const double ux = dx - px - w * (sy * gz - sz * gy);
+            const double uy = dy - py - w * (sz * gx - sx * gz);
+            const double uz = dz - pz - w * (sx * gy - sy * gx);
+            const double un = ux * ax + uy * ay + uz * az;
+            const double utx = ux - un * ax, uty = uy - un * ay, utz = uz - un * az;
+            const double tx = h * r0[k], ty = h * r1[k], tz = h * r2[k];
+            const double tn = tx * ax + ty * ay + tz * az;
+            const double tbx = tx - tn * ax, tby = ty - tn * ay, tbz = tz - tn * az;
+
+            const double rb = radius[k];
+            const double rb_sq = rb * rb;
+            const double k_n = youngs * area_over_length0[k];
+            const double k_t = shear_modulus * area_over_length0[k];
+            const double k_bend = 0.25 * k_n * rb_sq;
+            const double k_tor = 0.5 * k_t * rb_sq;
+
+            fx = fx1 - k_t * utx, fy = fy1 - k_t * uty, fz = fz1 - k_t * utz;
+            mx = mx1 - k_bend * tbx, my = my1 - k_bend * tby, mz = mz1 - k_bend * tbz;
+            const double twist = tw[k] - k_tor * tn;
+
+            const double bx = ax + nx, by = ay + ny, bz = az + nz;
+            const double cf2 = (fx * nx + fy * ny + fz * nz) * q;
+            fx -= cf2 * bx, fy -= cf2 * by, fz -= cf2 * bz;
+            const double cm2 = (mx * nx + my * ny + mz * nz) * q;
+            mx -= cm2 * bx, my -= cm2 * by, mz -= cm2 * bz;
+
+            f0[k] = fx, f1[k] = fy, f2[k] = fz;
+            m0[k] = mx, m1[k] = my, m2[k] = mz;
+            tw[k] = twist;
+            p0[k] = dx, p1[k] = dy, p2[k] = dz;
+            inv_prev_of[k] = inv_length;
+
+            const double stretch = length - length0[k];
+            const double normal = -k_n * stretch;
+            double Fx = normal * nx + fx, Fy = normal * ny + fy, Fz = normal * nz + fz;
+            double Mx = mx + twist * nx, My = my + twist * ny, Mz = mz + twist * nz;
+            if constexpr (Damped) {
+                const double dn = -beta_per_dt * k_n * un, ds = -beta_per_dt * k_t;
+                Fx += dn * ax + ds * utx, Fy += dn * ay + ds * uty, Fz += dn * az + ds * utz;
+                const double db = -beta_per_dt * k_bend, dtw = -beta_per_dt * k_tor * tn;
+                Mx += db * tbx + dtw * ax, My += db * tby + dtw * ay, Mz += db * tbz + dtw * az;
+                dissipated += beta_per_dt * (k_n * un * un + k_t * (utx * utx + uty * uty + utz * utz) +
+                                             k_bend * (tbx * tbx + tby * tby + tbz * tbz) + k_tor * tn * tn);
+            }
+            d0[k] = Fx, d1[k] = Fy, d2[k] = Fz;
+            s0[k] = 0.5 * (Fy * dz - Fz * dy);
+            s1[k] = 0.5 * (Fz * dx - Fx * dz);
+            s2[k] = 0.5 * (Fx * dy - Fy * dx);
+            r0[k] = Mx, r1[k] = My, r2[k] = Mz;
+
+            // Break criteria multiplied through by A R_b (> 0), so they need no division or square root:
+            //   tensile: k_n stretch R_b + 4 |M_bend| >= sigma_c A R_b,
+            //   shear:   |F_t| R_b + 2 |M_twist| >= tau_c A R_b.
+            const double tensile_margin = rb * (sigma_pi * rb_sq - k_n * stretch);
+            const double bend_sq = mx * mx + my * my + mz * mz;
+            const bool tensile = (tensile_margin <= 0.0) | (16.0 * bend_sq >= tensile_margin * tensile_margin);
+            const double shear_margin = tau_pi * rb_sq * rb - 2.0 * std::abs(twist);
+            const double shear_sq = fx * fx + fy * fy + fz * fz;
+            const bool shear = (shear_margin <= 0.0) | (rb_sq * shear_sq >= shear_margin * shear_margin);
+            code[k] = (tensile ? 1.0 : 0.0) + (shear ? 2.0 : 0.0);
+        }
+        unsigned breaking = 0;
+        AGGLO_DETAIL_INDEPENDENT_ITERATIONS
+        for (std::size_t k = 0; k < m; ++k) breaking |= code[k] != 0.0;
+        any_break |= breaking != 0;
+        return dissipated;
+    }
+};
+
+template <RotationalState S>
+bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const solid_bond& law, double time, double dt) {
+    require_positive("dt", dt);
+    using access = bond_state_access;
+    const std::size_t n = bonds.size();
+    const auto& first = access::i(bonds);
+    const auto& second = access::j(bonds);
+    auto x = state.positions();
+    auto w = state.angular_velocities();
+    auto f = state.forces();
+    auto torque = state.torques();
+    const auto particles = static_cast<std::size_t>(std::ranges::size(x));
+
+    bool& evaluated = access::evaluated(bonds);
+    const double spin_dt = evaluated ? dt : 0.0;
+    evaluated = true;
+    const bool damped = law.damping_time() > 0.0;
+    double dissipated = 0.0;
+    bool any_break = false;
+    bond_chunk chunk;
+    for (std::size_t begin = 0; begin < n; begin += bond_chunk_size) {
+        const std::size_t m = std::min(bond_chunk_size, n - begin);
+        for (std::size_t k = 0; k < m; ++k) {
+            const std::size_t a = first[begin + k], b = second[begin + k];
+            if (a >= particles || b >= particles)
+                throw invalid_parameter("state", static_cast<double>(particles),
+                                        "more particles than the largest bonded index");
+            const vec3& xa = x[a];
+            const vec3& xb = x[b];
+            const vec3& wa = w[a];
+            const vec3& wb = w[b];
+            for (int c = 0; c < 3; ++c) {
+                chunk.v[c][k] = xa[c] - xb[c];
+                chunk.v[3 + c][k] = wa[c] + wb[c];
+                chunk.v[6 + c][k] = wa[c] - wb[c];
+            }
+        }
+        dissipated += damped ? access::evaluate<true>(bonds, law, begin, m, chunk, spin_dt, dt, any_break)
+                             : access::evaluate<false>(bonds, law, begin, m, chunk, spin_dt, dt, any_break);
+        for (std::size_t k = 0; k < m; ++k) {
+            const std::size_t a = first[begin + k], b = second[begin + k];
+            const vec3 force(chunk.v[0][k], chunk.v[1][k], chunk.v[2][k]);
+            const vec3 arm(chunk.v[3][k], chunk.v[4][k], chunk.v[5][k]);
+            const vec3 moment(chunk.v[6][k], chunk.v[7][k], chunk.v[8][k]);
+            f[a] += force;
+            f[b] -= force;
+            torque[a] += arm + moment;
+            torque[b] += arm - moment;
+        }
+    }
+    access::dissipated(bonds) += dissipated;
+
+    bond_forces_result result;
+    result.dissipated_energy = dissipated;
+    if (any_break) result.broken = access::apply_breaks(bonds, law, time);
+    return result;
+}
+
+}  // namespace detail
+
+// Adds the forces and torques of every intact bond to `state` (which must have rotation) at time `time` (s) after a
+// step of `dt` (s), removes the bonds that broke and reports them. The state's forces() and torques() are added to,
+// not overwritten (the integrator zeroes them).
+template <class S>
+bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const solid_bond& law, double time, double dt) {
+    static_assert(RotationalState<S>,
+                  "agglo::accumulate_bond_forces: solid bonds exert moments, so the particle state must model "
+                  "agglo::RotationalState (angular_velocities(), torques(), inverse_inertias()); for "
+                  "agglo::particle_state use particle_state<true>");
+    if constexpr (RotationalState<S>) return detail::accumulate_bond_forces(state, bonds, law, time, dt);
+    else return {};
+}
+
+// Total elastic energy (J) stored in the intact bonds at `positions` (the positions at which they were last
+// evaluated, for the stored loads to belong to them). O(bonds).
+template <std::ranges::random_access_range Positions>
+[[nodiscard]] double bond_elastic_energy(const Positions& positions, const bond_state& bonds, const solid_bond& law) {
+    double energy = 0.0;
+    for (std::size_t k = 0; k < bonds.size(); ++k) {
+        const vec3 d = vec3(positions[bonds.first(k)]) - vec3(positions[bonds.second(k)]);
+        energy += law.elastic_energy(bonds.radius(k), bonds.reference_length(k), d.norm() - bonds.reference_length(k),
+                                     bonds.shear_force(k).squaredNorm(), bonds.bending_moment(k).squaredNorm(),
+                                     bonds.twisting_moment(k));
+    }
+    return energy;
+}
+
+}  // namespace agglo
