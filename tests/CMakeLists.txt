@@ -25,3 +25,37 @@ add_test(NAME "packaging: add_subdirectory"
   COMMAND ${CMAKE_COMMAND} -DAGGLO_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_subdir
           -DMODE=add_subdirectory -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties("packaging: find_package" "packaging: add_subdirectory" PROPERTIES TIMEOUT 600)
+
+# The example programs, run as a new user would.
+if(AGGLO_BUILD_EXAMPLES)
+  function(agglo_example_test name program)
+    cmake_parse_arguments(X "EXPECT_FAIL" "JSON;ERROR_TEXT" "ARGS;FILES;KEYS" ${ARGN})
+    set(out "${CMAKE_CURRENT_BINARY_DIR}/example_out/${name}")
+    # Lists travel to the script joined by "|", since a ";" would split the command line.
+    string(REPLACE ";" "|" args "${X_ARGS}")
+    string(REPLACE ";" "|" files "${X_FILES}")
+    string(REPLACE ";" "|" keys "${X_KEYS}")
+    add_test(NAME "example: ${name}"
+      COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${program}> "-DARGS=${args}" -DOUT=${out} "-DFILES=${files}"
+              -DJSON=${X_JSON} "-DKEYS=${keys}" -DEXPECT_FAIL=${X_EXPECT_FAIL} "-DERROR_TEXT=${X_ERROR_TEXT}"
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
+    set_tests_properties("example: ${name}" PROPERTIES TIMEOUT 600)
+  endfunction()
+
+  agglo_example_test(generate-default agglo-generate ARGS --quiet --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-default
+    FILES particles.csv bonds.csv agglomerate.vtk summary.json JSON summary.json
+    KEYS n_particles n_large n_small packing_density max_overlap_rel fba_iterations n_bonds coordination_mean
+         coordination_sd threshold_l bond_volume_ratio connected runtime_s)
+  agglo_example_test(generate-from-packing agglo-generate
+    ARGS --quiet --packing ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-default/particles.csv
+         --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-from-packing
+    FILES particles.csv bonds.csv summary.json JSON summary.json KEYS n_bonds connected bond_volume_ratio)
+  set_tests_properties("example: generate-from-packing" PROPERTIES DEPENDS "example: generate-default")
+  agglo_example_test(generate-bad-mixing-ratio agglo-generate ARGS --mixing-ratio 1.5 EXPECT_FAIL ERROR_TEXT mixing_ratio)
+  agglo_example_test(generate-bad-radii agglo-generate ARGS --large-radius 1e-4 EXPECT_FAIL ERROR_TEXT large_radius)
+  agglo_example_test(generate-bad-density agglo-generate ARGS --packing-density 0.8 EXPECT_FAIL ERROR_TEXT packing_density)
+  agglo_example_test(generate-bad-kb agglo-generate ARGS --bond-radius-factor 0 EXPECT_FAIL ERROR_TEXT bond_radius_factor)
+  agglo_example_test(generate-bad-binder agglo-generate ARGS --binder-ratio -1 EXPECT_FAIL ERROR_TEXT binder_ratio)
+  agglo_example_test(generate-unknown-flag agglo-generate ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
+  agglo_example_test(generate-missing-file agglo-generate ARGS --packing /nonexistent.csv EXPECT_FAIL ERROR_TEXT nonexistent)
+endif()

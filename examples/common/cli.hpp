@@ -35,12 +35,6 @@ public:
         add(std::move(name), std::move(metavar), std::move(help), fmt::format("{}", *target),
             [target, this](std::string_view n, std::string_view v) { *target = to_uint(n, v); });
     }
-    void option(std::string name, std::string metavar, std::string help, std::size_t* target)
-        requires(!std::is_same_v<std::size_t, std::uint64_t>)
-    {
-        add(std::move(name), std::move(metavar), std::move(help), fmt::format("{}", *target),
-            [target, this](std::string_view n, std::string_view v) { *target = static_cast<std::size_t>(to_uint(n, v)); });
-    }
     void option(std::string name, std::string metavar, std::string help, int* target) {
         add(std::move(name), std::move(metavar), std::move(help), fmt::format("{}", *target),
             [target, this](std::string_view n, std::string_view v) { *target = static_cast<int>(to_uint(n, v)); });

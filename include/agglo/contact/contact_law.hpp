@@ -126,7 +126,7 @@ struct contact_law {
     // Evaluates one contact with k.overlap > 0. `Rotation` says whether the particles can spin: without it spins
     // in `k` must be zero and the returned torques are zero.
     template <bool Rotation>
-    [[nodiscard]] contact_result evaluate(const contact_kinematics& k, const pair_properties& p, history_type& h,
+    [[nodiscard]] AGGLO_DETAIL_FORCE_INLINE contact_result evaluate(const contact_kinematics& k, const pair_properties& p, history_type& h,
                                           double dt) const noexcept {
         static_assert(Rotation || !needs_rotation,
                       "agglo::contact_law: this law has a sub-law that needs rotation (rolling resistance acts "

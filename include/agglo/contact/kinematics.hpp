@@ -9,7 +9,7 @@
 //     R* = r_i r_j / (r_i + r_j), m* = m_i m_j / (m_i + m_j)
 // The lever arms sum to the centre distance, so a tangential force F on i and -F on j applied at the contact point
 // give torques that conserve angular momentum exactly. A plane wall is the limit r_j -> inf, m_j -> inf: n is the
-// wall's normal, R* = r_i, m* = m_i, and the wall's velocity takes the place of v_j. Cost: O(1), one division.
+// wall's normal, R* = r_i, m* = m_i, and the wall's velocity takes the place of v_j. Cost: O(1), two divisions.
 //
 // The records that later stages hand on (normal_response, tangential_response, rolling_response) live here too,
 // so that a sub-law header needs nothing but this one.
@@ -18,6 +18,15 @@
 #include <Eigen/Geometry>  // cross products
 
 #include "agglo/core/vec.hpp"
+
+// Contact laws are evaluated once per contact and step inside the drivers' loops; GCC's inliner gives up on the
+// longer sub-laws (Mindlin's evaluate) and on the kinematics, and a call then passes every record through memory.
+// Forced inlining keeps the whole law in registers.
+#if defined(__GNUC__) || defined(__clang__)
+#define AGGLO_DETAIL_FORCE_INLINE [[gnu::always_inline]] inline
+#else
+#define AGGLO_DETAIL_FORCE_INLINE inline
+#endif
 
 namespace agglo {
 
@@ -38,16 +47,19 @@ struct contact_kinematics {
 
 // Two spheres in contact. `separation` = x_i - x_j, `distance` = |separation| > 0. Pass zero spins and inverse
 // inertias for a state without rotation.
-[[nodiscard]] inline contact_kinematics pair_kinematics(const vec3& separation, double distance, double radius_i,
+[[nodiscard]] AGGLO_DETAIL_FORCE_INLINE contact_kinematics pair_kinematics(const vec3& separation, double distance, double radius_i,
                                                         double radius_j, const vec3& velocity_i,
                                                         const vec3& velocity_j, const vec3& spin_i,
                                                         const vec3& spin_j, double inverse_mass_i,
                                                         double inverse_mass_j, double inverse_inertia_i,
                                                         double inverse_inertia_j) noexcept {
     contact_kinematics k;
-    k.normal = separation / distance;
-    k.overlap = radius_i + radius_j - distance;
-    k.effective_radius = radius_i * radius_j / (radius_i + radius_j);
+    // 1/|d| and R* from one division: divisions and square roots share one slow unit, which bounds a contact.
+    const double radius_sum = radius_i + radius_j;
+    const double inverse = 1.0 / (distance * radius_sum);
+    k.normal = (radius_sum * inverse) * separation;
+    k.overlap = radius_sum - distance;
+    k.effective_radius = radius_i * radius_j * distance * inverse;
     k.effective_mass = 1.0 / (inverse_mass_i + inverse_mass_j);
     k.lever_i = radius_i - 0.5 * k.overlap;
     k.lever_j = radius_j - 0.5 * k.overlap;
@@ -67,7 +79,7 @@ struct contact_kinematics {
 
 // A sphere touching a plane wall: `wall_normal` points into the particle side, `overlap` = r - signed distance of
 // the centre from the plane.
-[[nodiscard]] inline contact_kinematics wall_kinematics(const vec3& wall_normal, double overlap, double radius,
+[[nodiscard]] AGGLO_DETAIL_FORCE_INLINE contact_kinematics wall_kinematics(const vec3& wall_normal, double overlap, double radius,
                                                         const vec3& velocity, const vec3& wall_velocity,
                                                         const vec3& spin, double inverse_mass,
                                                         double inverse_inertia) noexcept {

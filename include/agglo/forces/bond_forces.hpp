@@ -24,7 +24,8 @@
 //
 // Cost: O(intact bonds) per call, no allocation (the break log grows only when bonds break). Chunks of 256 bonds go
 // through three passes: gather the particles' kinematics into arrays that stay in L1 cache, evaluate the law on
-// them (vectorised and branch-free: breaks are a mask), scatter forces and torques. The damped variant keeps an
+// them (vectorised and branch-free: breaks are a mask; with AVX2 where the processor has it, bit-identical), scatter
+// forces and torques. The damped variant keeps an
 // energy sum and is not vectorised.
 #pragma once
 
@@ -82,6 +83,29 @@ inline void inverse_square_roots(double* x, std::size_t n) noexcept {
 #endif
     for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
 }
+
+// Release builds for generic x86-64 get SSE2 only, two doubles per instruction; the law's loop is arithmetic-bound,
+// so on processors with AVX2 it runs a copy compiled for that (four doubles), chosen once at run time. The copy has
+// no FMA: every lane does the same IEEE operations in the same order as the SSE2 and scalar code, so results are
+// bit for bit the same on every processor.
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(__AVX2__)
+#define AGGLO_DETAIL_BOND_DISPATCH 1
+[[gnu::target("avx2")]] inline void inverse_square_roots_avx2(double* x, std::size_t n) noexcept {
+    std::size_t k = 0;
+    for (; k + 4 <= n; k += 4)
+        _mm256_storeu_pd(x + k, _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(_mm256_loadu_pd(x + k))));
+    for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
+}
+[[nodiscard]] inline bool processor_has_avx2() noexcept {
+    static const bool has = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") != 0;
+    }();
+    return has;
+}
+#else
+#define AGGLO_DETAIL_BOND_DISPATCH 0
+#endif
 
 // Bonds are processed in chunks whose kinematics and loads stay in L1 cache between the passes (12 arrays of
 // 256 doubles = 24 KiB, on the stack).
@@ -156,6 +180,32 @@ struct bond_state_access {
     template <bool Damped>
     static double evaluate(bond_state& b, const solid_bond& law, std::size_t begin, std::size_t m, bond_chunk& c,
                            double spin_dt, double dt, bool& any_break) {
+#if AGGLO_DETAIL_BOND_DISPATCH
+        if constexpr (!Damped)
+            if (processor_has_avx2()) return evaluate_avx2(b, law, begin, m, c, spin_dt, dt, any_break);
+#endif
+        return evaluate_kernel<Damped, false>(b, law, begin, m, c, spin_dt, dt, any_break);
+    }
+
+#if AGGLO_DETAIL_BOND_DISPATCH
+    [[gnu::target("avx2")]] static double evaluate_avx2(bond_state& b, const solid_bond& law, std::size_t begin,
+                                                        std::size_t m, bond_chunk& c, double spin_dt, double dt,
+                                                        bool& any_break) {
+        return evaluate_kernel<false, true>(b, law, begin, m, c, spin_dt, dt, any_break);
+    }
+#endif
+
+    // Wide: called from evaluate_avx2, whose instruction set it is compiled with (it is always inlined).
+    template <bool Damped, bool Wide>
+    [[gnu::always_inline]] static double evaluate_kernel(bond_state& b, const solid_bond& law, std::size_t begin,
+                                                         std::size_t m, bond_chunk& c, double spin_dt, double dt,
+                                                         bool& any_break) {
+        const auto inverse_roots = [](double* x, std::size_t n) {
+#if AGGLO_DETAIL_BOND_DISPATCH
+            if constexpr (Wide) return inverse_square_roots_avx2(x, n);
+#endif
+            inverse_square_roots(x, n);
+        };
         double* const d0 = c.v[0];
         double* const d1 = c.v[1];
         double* const d2 = c.v[2];
@@ -187,12 +237,12 @@ struct bond_state_access {
         // loop so that it holds no square root (see inverse_square_roots); 1/|d_prev| is kept from the last call.
         AGGLO_DETAIL_INDEPENDENT_ITERATIONS
         for (std::size_t k = 0; k < m; ++k) inv_length_of[k] = d0[k] * d0[k] + d1[k] * d1[k] + d2[k] * d2[k];
-        inverse_square_roots(inv_length_of, m);
+        inverse_roots(inv_length_of, m);
         AGGLO_DETAIL_INDEPENDENT_ITERATIONS
         for (std::size_t k = 0; k < m; ++k)
             inv_half_of[k] =
                 2.0 + 2.0 * (d0[k] * p0[k] + d1[k] * p1[k] + d2[k] * p2[k]) * inv_length_of[k] * inv_prev_of[k];
-        inverse_square_roots(inv_half_of, m);
+        inverse_roots(inv_half_of, m);
         unsigned non_finite = 0;
         AGGLO_DETAIL_INDEPENDENT_ITERATIONS
         for (std::size_t k = 0; k < m; ++k) non_finite |= !(inv_length_of[k] * inv_half_of[k] * 0.0 == 0.0);

@@ -17,8 +17,10 @@
 // delta^(5/2), tangential and rolling springs) and what damping, sliding and rolling resistance dissipated in this
 // step (power x dt). contact_energy_totals adds the steps up. Walls also record their force and work.
 //
-// The loop runs in list order on one thread, so results do not depend on the thread count. Cost: O(P) per step with
-// a few square roots per touching pair; no allocation except when a list grows at a rebuild.
+// Two passes over the pair list: the first streams through the non-excluded candidates computing distances only and
+// collects the touching ones without a branch on the outcome; the second evaluates the law on those, in list order on
+// one thread, so results do not depend on the thread count. Cost: O(P) per step with a few square roots per touching
+// pair; no allocation except when a list grows at a rebuild or after a change of the exclusions.
 #pragma once
 
 #include <cmath>
@@ -28,6 +30,7 @@
 #include <span>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "agglo/contact/contact_law.hpp"
 #include "agglo/contact/kinematics.hpp"
@@ -151,26 +154,45 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
     const std::span<const material_id> ids = options.material_ids;
     const pair_properties& uniform = materials(0, 0);
     const double reach = Law::range_extension;
+    using access = detail::pair_list_access<History>;
+    const std::span<const index_pair> active = access::active_pairs(pairs);
+    const std::span<const std::uint32_t> list_index = access::active_index(pairs);
+    std::vector<std::uint32_t>& touching = access::touching(pairs);
+    touching.resize(active.size());
+    std::uint8_t* const flags = access::flags(pairs);
+
+    // First pass: distances only, no branch on the outcome (touching or not is close to a coin toss in a dense
+    // packing); the touching pairs' list indices are collected in list order.
+    std::size_t touching_count = 0;
+    for (std::size_t a = 0; a < active.size(); ++a) {
+        const std::uint32_t i = active[a].i, j = active[a].j;
+        const vec3& xi = x[i];
+        const vec3& xj = x[j];
+        const double sx = xi[0] - xj[0], sy = xi[1] - xj[1], sz = xi[2] - xj[2];
+        const double distance2 = sx * sx + sy * sy + sz * sz;
+        const double touch = static_cast<double>(radius[i]) + static_cast<double>(radius[j]) + reach;
+        const bool in_touch = distance2 < touch * touch;
+        const std::uint32_t k = list_index[a];
+        touching[touching_count] = k;
+        touching_count += in_touch ? 1 : 0;
+        if constexpr (Law::has_history) {
+            // Only a pair that was touching holds history to reset: rare, so this branch predicts well.
+            if (!in_touch && (flags[k] & access::contact_flag) != 0) {
+                pairs.history(k) = History{};
+                flags[k] = static_cast<std::uint8_t>(flags[k] & ~access::contact_flag);
+            }
+        }
+    }
+
     contact_forces_result out;
     const std::span<const index_pair> list = pairs.pairs();
-    for (std::size_t k = 0; k < list.size(); ++k) {
-        if (pairs.excluded(k)) continue;
+    for (std::size_t t = 0; t < touching_count; ++t) {
+        const std::uint32_t k = touching[t];
         const std::uint32_t i = list[k].i, j = list[k].j;
-        const vec3 separation = x[i] - x[j];
-        const double distance2 = separation.squaredNorm();
-        const double touch = static_cast<double>(radius[i]) + static_cast<double>(radius[j]) + reach;
-        if (distance2 >= touch * touch) {
-            if constexpr (Law::has_history) {
-                if (pairs.in_contact(k)) {
-                    pairs.history(k) = History{};
-                    pairs.set_in_contact(k, false);
-                }
-            }
-            continue;
-        }
         const double inverse_mass_sum = static_cast<double>(inverse_mass[i]) + static_cast<double>(inverse_mass[j]);
         if (inverse_mass_sum == 0.0) continue;  // two fixed particles: nothing can move
-        const double distance = std::sqrt(distance2);
+        const vec3 separation = x[i] - x[j];
+        const double distance = std::sqrt(separation.squaredNorm());
         if (!(distance > 0.0))
             throw numerical_instability("accumulate_contact_forces: particles " + std::to_string(i) + " and " +
                                         std::to_string(j) + " have coincident centres");
@@ -188,7 +210,7 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
         contact_result r;
         if constexpr (Law::has_history) {
             r = law.template evaluate<rotation>(kin, props, pairs.history(k), dt);
-            pairs.set_in_contact(k, true);
+            flags[k] = static_cast<std::uint8_t>(flags[k] | access::contact_flag);
         } else {
             no_history none_kept;
             r = law.template evaluate<rotation>(kin, props, none_kept, dt);

@@ -1,7 +1,12 @@
 // Uniform-grid cell list: bins points into cubic cells of edge h (counting sort, O(N + cells)) and visits every
 // unordered pair of points in the same or face/edge/corner-adjacent cells exactly once (a half stencil of 13
 // neighbour cells plus the cell itself). Every pair closer than h is visited; pairs up to 2 sqrt(3) h apart may be
-// visited too, so callers filter by distance. Cost per sweep: O(N rho h^3) pairs for number density rho.
+// visited too, so callers filter by distance. Cost per sweep: O(N rho h^3) pairs for number density rho, plus O(1)
+// per cell.
+//
+// Cells are numbered x fastest, so the three cells (x-1..x+1, y', z') of a neighbouring row hold consecutive points
+// of the sorted order: the half stencil is swept as 5 contiguous ranges per cell (the cell itself, its +x neighbour
+// and 4 rows of 3 cells) rather than 14 separate cells, which matters when cells hold about one point each.
 //
 // Points outside the grid box are clamped into the boundary cells, so none is ever lost (they only cost extra
 // pair tests). The box grows with the points it is built for; the cell count is capped (max_cells) by enlarging h.
@@ -24,35 +29,42 @@ class cell_list {
 public:
     static constexpr std::size_t max_cells = std::size_t{1} << 24;
 
-    // Bins `points` into cells of edge at least `cell_size` (m) covering their bounding box.
+    // Bins `points` into cells of edge at least `cell_size` (m) covering their bounding box. Fewer than 2^32 points.
     void build(std::span<const vec3> points, double cell_size) {
         require_positive("cell_size", cell_size);
         const std::size_t n = points.size();
+        if (n >= std::size_t{UINT32_MAX})
+            throw invalid_parameter("point count", static_cast<double>(n), "[0, 2^32 - 1)");
         lo_ = vec3::Constant(0.0);
         vec3 hi = vec3::Constant(0.0);
+        bool finite = true;
         if (n > 0) {
             lo_ = points[0];
             hi = points[0];
             for (const vec3& p : points) {
                 lo_ = lo_.cwiseMin(p);
                 hi = hi.cwiseMax(p);
+                finite = finite && p.allFinite();
             }
         }
-        if (!lo_.allFinite() || !hi.allFinite()) throw numerical_instability("cell_list: non-finite particle position");
+        const vec3 extent = hi - lo_;
+        if (!finite || !extent.allFinite())
+            throw numerical_instability("cell_list: non-finite particle position, or positions too far apart");
+        // Count cells in double first: a tiny cell size over a wide box must enlarge h, not overflow an integer.
         h_ = cell_size;
+        std::array<double, 3> cells_along{};
         for (;;) {
-            for (int d = 0; d < 3; ++d) dims_[d] = static_cast<std::int64_t>(std::floor((hi[d] - lo_[d]) / h_)) + 1;
-            if (static_cast<double>(dims_[0]) * static_cast<double>(dims_[1]) * static_cast<double>(dims_[2]) <=
-                static_cast<double>(max_cells))
-                break;
+            for (int d = 0; d < 3; ++d) cells_along[d] = std::floor(extent[d] / h_) + 1.0;
+            if (cells_along[0] * cells_along[1] * cells_along[2] <= static_cast<double>(max_cells)) break;
             h_ *= 1.5;
         }
+        for (int d = 0; d < 3; ++d) dims_[d] = static_cast<std::int64_t>(cells_along[d]);
         inv_h_ = 1.0 / h_;
         const std::size_t cells = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
         cell_of_.resize(n);
         start_.assign(cells + 1, 0);
         for (std::size_t i = 0; i < n; ++i) {
-            cell_of_[i] = cell_index(points[i]);
+            cell_of_[i] = static_cast<std::uint32_t>(cell_index(points[i]));
             ++start_[cell_of_[i] + 1];
         }
         for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
@@ -62,44 +74,31 @@ public:
     }
 
     // Calls visit(i, j) once for every candidate pair (i != j, unordered). Points within one cell come in index
-    // order, so the sweep is deterministic.
+    // order and cells in a fixed order, so the sweep is deterministic.
     template <class Visit>
     void for_each_candidate_pair(Visit&& visit) const {
-        static constexpr std::array<std::array<int, 3>, 13> half_stencil{{{1, 0, 0}, {-1, 1, 0}, {0, 1, 0}, {1, 1, 0},
-                                                                          {-1, -1, 1}, {0, -1, 1}, {1, -1, 1},
-                                                                          {-1, 0, 1}, {0, 0, 1}, {1, 0, 1},
-                                                                          {-1, 1, 1}, {0, 1, 1}, {1, 1, 1}}};
-        for (std::int64_t cz = 0; cz < dims_[2]; ++cz)
-            for (std::int64_t cy = 0; cy < dims_[1]; ++cy)
-                for (std::int64_t cx = 0; cx < dims_[0]; ++cx) {
-                    const std::size_t c = flat(cx, cy, cz);
-                    const std::uint32_t b = start_[c], e = start_[c + 1];
-                    if (b == e) continue;
-                    for (std::uint32_t a = b; a < e; ++a)
-                        for (std::uint32_t k = a + 1; k < e; ++k) visit(order_[a], order_[k]);
-                    for (const auto& s : half_stencil) {
-                        const std::int64_t nx = cx + s[0], ny = cy + s[1], nz = cz + s[2];
-                        if (nx < 0 || ny < 0 || nz < 0 || nx >= dims_[0] || ny >= dims_[1] || nz >= dims_[2]) continue;
-                        const std::size_t o = flat(nx, ny, nz);
-                        const std::uint32_t ob = start_[o], oe = start_[o + 1];
-                        for (std::uint32_t a = b; a < e; ++a)
-                            for (std::uint32_t k = ob; k < oe; ++k) visit(order_[a], order_[k]);
-                    }
-                }
+        sweep_pairs([this](std::uint32_t slot) { return order_[slot]; }, visit);
+    }
+
+    // The same pairs in the same order, named by their slots in cell_order() rather than by point index: a caller
+    // that keeps its data in cell order reads it contiguously.
+    template <class Visit>
+    void for_each_candidate_slot_pair(Visit&& visit) const {
+        sweep_pairs([](std::uint32_t slot) { return slot; }, visit);
     }
 
     // Calls visit(j) for every point j in the 27 cells around `p` (including any at p itself).
     template <class Visit>
     void for_each_near(const vec3& p, Visit&& visit) const {
         const auto c = cell_coords(p);
+        const std::int64_t x_lo = std::max<std::int64_t>(c[0] - 1, 0), x_hi = std::min(c[0] + 1, dims_[0] - 1);
         for (std::int64_t dz = -1; dz <= 1; ++dz)
-            for (std::int64_t dy = -1; dy <= 1; ++dy)
-                for (std::int64_t dx = -1; dx <= 1; ++dx) {
-                    const std::int64_t nx = c[0] + dx, ny = c[1] + dy, nz = c[2] + dz;
-                    if (nx < 0 || ny < 0 || nz < 0 || nx >= dims_[0] || ny >= dims_[1] || nz >= dims_[2]) continue;
-                    const std::size_t o = flat(nx, ny, nz);
-                    for (std::uint32_t k = start_[o]; k < start_[o + 1]; ++k) visit(order_[k]);
-                }
+            for (std::int64_t dy = -1; dy <= 1; ++dy) {
+                const std::int64_t oy = c[1] + dy, oz = c[2] + dz;
+                if (oy < 0 || oz < 0 || oy >= dims_[1] || oz >= dims_[2]) continue;
+                const std::uint32_t ob = start_[flat(x_lo, oy, oz)], oe = start_[flat(x_hi, oy, oz) + 1];
+                for (std::uint32_t k = ob; k < oe; ++k) visit(order_[k]);
+            }
     }
 
     [[nodiscard]] double cell_size() const noexcept { return h_; }
@@ -108,12 +107,39 @@ public:
     [[nodiscard]] std::span<const std::uint32_t> cell_order() const noexcept { return order_; }
 
 private:
+    template <class Name, class Visit>
+    void sweep_pairs(Name&& name, Visit& visit) const {
+        // The rows (dy, dz) of the half stencil besides the cell's own row.
+        static constexpr std::array<std::array<int, 2>, 4> rows{{{1, 0}, {-1, 1}, {0, 1}, {1, 1}}};
+        const std::int64_t nx = dims_[0], ny = dims_[1], nz = dims_[2];
+        for (std::int64_t cz = 0; cz < nz; ++cz)
+            for (std::int64_t cy = 0; cy < ny; ++cy)
+                for (std::int64_t cx = 0; cx < nx; ++cx) {
+                    const std::size_t c = flat(cx, cy, cz);
+                    const std::uint32_t b = start_[c], e = start_[c + 1];
+                    if (b == e) continue;
+                    // The cell itself and its +x neighbour are one contiguous range.
+                    const std::uint32_t row_end = start_[cx + 1 < nx ? c + 2 : c + 1];
+                    for (std::uint32_t a = b; a < e; ++a)
+                        for (std::uint32_t k = a + 1; k < row_end; ++k) visit(name(a), name(k));
+                    const std::int64_t x_lo = std::max<std::int64_t>(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
+                    for (const auto& r : rows) {
+                        const std::int64_t oy = cy + r[0], oz = cz + r[1];
+                        if (oy < 0 || oy >= ny || oz >= nz) continue;
+                        const std::uint32_t ob = start_[flat(x_lo, oy, oz)], oe = start_[flat(x_hi, oy, oz) + 1];
+                        for (std::uint32_t a = b; a < e; ++a)
+                            for (std::uint32_t k = ob; k < oe; ++k) visit(name(a), name(k));
+                    }
+                }
+    }
+
     [[nodiscard]] std::array<std::int64_t, 3> cell_coords(const vec3& p) const noexcept {
         std::array<std::int64_t, 3> c{};
         for (int d = 0; d < 3; ++d) {
+            // Clamping in double first keeps the conversion defined for points far outside the box (and NaN at 0).
             const double t = std::floor((p[d] - lo_[d]) * inv_h_);
-            c[d] = std::clamp(static_cast<std::int64_t>(std::clamp(t, -1.0, static_cast<double>(dims_[d]))),
-                              std::int64_t{0}, dims_[d] - 1);
+            const double clamped = t >= 0.0 ? std::min(t, static_cast<double>(dims_[d] - 1)) : 0.0;
+            c[d] = static_cast<std::int64_t>(clamped);
         }
         return c;
     }
@@ -128,8 +154,7 @@ private:
     vec3 lo_ = vec3::Zero();
     double h_ = 1.0, inv_h_ = 1.0;
     std::array<std::int64_t, 3> dims_{1, 1, 1};
-    std::vector<std::size_t> cell_of_;
-    std::vector<std::uint32_t> start_, fill_, order_;
+    std::vector<std::uint32_t> cell_of_, start_, fill_, order_;
 };
 
 }  // namespace agglo

@@ -14,7 +14,8 @@
 // accept i and j in either order.
 //
 // Cost: update() O(N) per step (the displacement check); a rebuild O(N + P) besides the cell sweep (counting sort by
-// i, insertion sort of each short row, linear merges); exclude/include O(log P) (amortised O(log E) for the set).
+// i, insertion sort of each short row, linear merges); exclude/include O(log P) (amortised O(log E) for the set), and
+// O(P) once at the next force evaluation after any of them, to list the non-excluded pairs for the force driver.
 // Particle indices and radii must stay fixed between builds: call rebuild() after changing either.
 #pragma once
 
@@ -59,6 +60,9 @@ template <class Positions>
     }
     return false;
 }
+
+template <class History>
+struct pair_list_access;
 
 // Empty storage for history types that carry nothing.
 template <class History, bool Store = !std::is_empty_v<History>>
@@ -112,6 +116,7 @@ public:
         sort_candidates(n);
         carry_over_history();
         apply_exclusions();
+        active_valid_ = false;
         built_ = true;
         ++rebuilds_;
     }
@@ -160,6 +165,7 @@ public:
         if (k != npos) {
             flags_[k] = excluded_flag;
             if constexpr (stores_history) history_.values[k] = History{};
+            active_valid_ = false;
         }
     }
     // Lifts the exclusion of pair (a, b) (a no-op if it was not excluded).
@@ -170,7 +176,10 @@ public:
         if (it == exclusions_.end() || *it != key) return;
         exclusions_.erase(it);
         const std::size_t k = find(a, b);
-        if (k != npos) flags_[k] = 0;
+        if (k != npos) {
+            flags_[k] = 0;
+            active_valid_ = false;
+        }
     }
     [[nodiscard]] bool is_excluded(std::uint32_t a, std::uint32_t b) {
         sort_exclusions();
@@ -184,12 +193,31 @@ public:
         exclusions_.clear();
         exclusions_sorted_ = true;
         for (auto& f : flags_) f = static_cast<std::uint8_t>(f & ~excluded_flag);
+        active_valid_ = false;
     }
 
     [[nodiscard]] double skin() const noexcept { return skin_; }
     [[nodiscard]] std::uint64_t rebuilds() const noexcept { return rebuilds_; }
 
 private:
+    friend struct detail::pair_list_access<History>;
+
+    // The pairs that are not excluded, with their indices in the list, rebuilt after a change of the list or of
+    // the exclusions: the force driver's first pass then streams through them without testing flags.
+    void refresh_active() {
+        if (active_valid_) return;
+        if (pairs_.size() > std::numeric_limits<std::uint32_t>::max())
+            throw invalid_parameter("candidate pairs", static_cast<double>(pairs_.size()), "[0, 2^32)");
+        active_pairs_.clear();
+        active_index_.clear();
+        for (std::size_t k = 0; k < pairs_.size(); ++k) {
+            if ((flags_[k] & excluded_flag) != 0) continue;
+            active_pairs_.push_back(pairs_[k]);
+            active_index_.push_back(static_cast<std::uint32_t>(k));
+        }
+        active_valid_ = true;
+    }
+
     template <class Radii>
     void collect_candidates(const Radii& radii, double max_radius) {
         candidates_.clear();
@@ -275,6 +303,27 @@ private:
     std::vector<History> fresh_history_;
     std::vector<std::uint64_t> exclusions_;
     bool exclusions_sorted_ = true;
+    std::vector<index_pair> active_pairs_;
+    std::vector<std::uint32_t> active_index_;
+    std::vector<std::uint32_t> touching_;  // the driver's scratch: indices of the touching pairs of one call
+    bool active_valid_ = false;
 };
+
+namespace detail {
+// What the contact-force driver needs beyond the public interface (forces/contact_forces.hpp).
+template <class History>
+struct pair_list_access {
+    static std::span<const index_pair> active_pairs(pair_list<History>& p) {
+        p.refresh_active();
+        return p.active_pairs_;
+    }
+    static std::span<const std::uint32_t> active_index(const pair_list<History>& p) noexcept {
+        return p.active_index_;
+    }
+    static std::vector<std::uint32_t>& touching(pair_list<History>& p) noexcept { return p.touching_; }
+    static std::uint8_t* flags(pair_list<History>& p) noexcept { return p.flags_.data(); }
+    static constexpr std::uint8_t contact_flag = pair_list<History>::contact_flag;
+};
+}  // namespace detail
 
 }  // namespace agglo

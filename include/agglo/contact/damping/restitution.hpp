@@ -27,7 +27,7 @@ struct restitution_damping {
     bool prevent_attraction = false;  // clamp the total normal force at >= 0 (MUSEN: false)
 
     // Dashpot coefficient for a spring of stiffness `stiffness` (N/m), N s/m.
-    [[nodiscard]] double evaluate(const contact_kinematics& k, const pair_properties& p,
+    [[nodiscard]] AGGLO_DETAIL_FORCE_INLINE double evaluate(const contact_kinematics& k, const pair_properties& p,
                                   double stiffness) const noexcept {
         return -2.0 * std::sqrt(5.0 / 6.0) * p.damping_ratio * std::sqrt(stiffness * k.effective_mass);
     }

@@ -20,7 +20,7 @@ struct hertz_normal {
     static constexpr double range_extension = 0.0;  // m: acts only while the spheres overlap
 
     // Requires k.overlap > 0.
-    [[nodiscard]] normal_response evaluate(const contact_kinematics& k, const pair_properties& p) const noexcept {
+    [[nodiscard]] AGGLO_DETAIL_FORCE_INLINE normal_response evaluate(const contact_kinematics& k, const pair_properties& p) const noexcept {
         normal_response r;
         r.contact_radius = std::sqrt(k.effective_radius * k.overlap);
         r.stiffness = 2.0 * p.effective_youngs_modulus * r.contact_radius;

@@ -33,7 +33,7 @@ struct spring_dashpot_rolling {
     double damping_ratio = 0.3;           // eta_r, fraction of critical rolling damping (Ai et al. 2011: 0.3)
     double plastic_damping_factor = 0.0;  // f: dashpot share kept once fully mobilised (Ai et al. 2011: 0)
 
-    [[nodiscard]] rolling_response evaluate(const contact_kinematics& k, const pair_properties& p,
+    [[nodiscard]] AGGLO_DETAIL_FORCE_INLINE rolling_response evaluate(const contact_kinematics& k, const pair_properties& p,
                                             const normal_response& n, history_type& h, double dt) const noexcept {
         rolling_response r;
         const double lever = p.rolling_friction * k.effective_radius;

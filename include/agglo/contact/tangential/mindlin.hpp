@@ -13,7 +13,8 @@
 // separate term describes: U is not a potential, since S_t follows the overlap, and the slip reset preloads the
 // spring against the dashpot; in a damped oblique impact they make the sticking share differ from the dashpot's
 // own eta_t |v_t|^2 dt by tens of per cent, while the total still closes against the kinetic energy lost).
-// Cost: two square roots per contact and step (three when sliding).
+// Cost: one division per contact and step, and a square root and a division more when sliding (the spring's turn
+// takes a square root only when the contact plane turned by more than about half a degree in one step).
 #pragma once
 
 #include <cmath>
@@ -33,20 +34,30 @@ struct mindlin_tangential {
     static constexpr double range_extension = 0.0;  // m
 
     // S_t = 8 G* a, N/m.
-    [[nodiscard]] double stiffness(const contact_kinematics&, const pair_properties& p,
+    [[nodiscard]] AGGLO_DETAIL_FORCE_INLINE double stiffness(const contact_kinematics&, const pair_properties& p,
                                    const normal_response& n) const noexcept {
         return 8.0 * p.effective_shear_modulus * n.contact_radius;
     }
 
-    [[nodiscard]] tangential_response evaluate(const contact_kinematics& k, const pair_properties&,
+    [[nodiscard]] AGGLO_DETAIL_FORCE_INLINE tangential_response evaluate(const contact_kinematics& k, const pair_properties&,
                                                const tangential_input& in, history_type& h,
                                                double dt) const noexcept {
         vec3& xi = h.displacement;
         const double length2 = xi.squaredNorm();
         if (length2 > 0.0) {
-            xi -= xi.dot(k.normal) * k.normal;
-            const double projected2 = xi.squaredNorm();
-            if (projected2 > 0.0) xi *= std::sqrt(length2 / projected2);
+            const double along = xi.dot(k.normal);
+            xi -= along * k.normal;
+            // The length is restored by sqrt(|xi|^2 / |xi_t|^2) = (1 - e)^(-1/2), e = (xi . n)^2 / |xi|^2. The contact
+            // plane turns little per step, so e is tiny and four terms of the series give it to below half an ulp
+            // (the first omitted one is 35 e^4 / 128 < 3e-17): a division instead of a division and a square root.
+            const double along2 = along * along;
+            if (along2 < 1e-4 * length2) {
+                const double e = along2 / length2;
+                xi *= 1.0 + e * (0.5 + e * (0.375 + e * 0.3125));
+            } else {
+                const double projected2 = xi.squaredNorm();
+                if (projected2 > 0.0) xi *= std::sqrt(length2 / projected2);
+            }
         }
         xi += dt * k.tangential_velocity;
         const vec3 dashpot = -in.damping_coefficient * k.tangential_velocity;
@@ -56,8 +67,11 @@ struct mindlin_tangential {
         const double force2 = force.squaredNorm();
         const bool sliding = force2 > in.critical_force * in.critical_force;
         if (sliding) {
-            force *= in.critical_force / std::sqrt(force2);
-            xi = (dashpot - force) / in.stiffness;
+            // mu |F_n| / |F| and 1 / S_t from one division.
+            const double magnitude = std::sqrt(force2);
+            const double inverse = 1.0 / (magnitude * in.stiffness);
+            force *= in.critical_force * in.stiffness * inverse;
+            xi = (magnitude * inverse) * (dashpot - force);
         }
         r.energy = 0.5 * in.stiffness * xi.squaredNorm();
         const double loss = -force.dot(k.tangential_velocity) * dt - (r.energy - h.energy);

@@ -1,0 +1,119 @@
+// agglo-generate: one random agglomerate of the paper's stochastic microstructure model (section 2.1), or the bond
+// network of an existing packing (--packing). Writes particles.csv, bonds.csv, agglomerate.vtk and summary.json.
+#include <agglo/io/agglomerate_files.hpp>
+#include <agglo/io/json.hpp>
+#include <agglo/microstructure/stochastic_agglomerate.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "common/cli.hpp"
+
+namespace {
+
+agglo::io::json_object summarise(const agglo::stochastic_agglomerate& agg, const agglo::agglomerate_params& p,
+                                 std::uint64_t seed, bool generated) {
+    const auto& s = agg.statistics;
+    agglo::io::json_object j;
+    j.add("n_particles", static_cast<std::uint64_t>(s.n_particles))
+        .add("n_large", static_cast<std::uint64_t>(s.n_large))
+        .add("n_small", static_cast<std::uint64_t>(s.n_small))
+        .add("packing_density", s.packing_density)
+        .add("max_overlap_rel", agg.packing_report.max_overlap_rel)
+        .add("mean_overlap_rel", agg.packing_report.mean_overlap_rel)
+        .add("fba_iterations", static_cast<std::uint64_t>(agg.packing_report.iterations))
+        .add("fba_converged", agg.packing_report.converged)
+        .add("n_bonds", static_cast<std::uint64_t>(s.n_bonds))
+        .add("n_spanning_tree_bonds", static_cast<std::uint64_t>(agg.bond_report.n_spanning_tree_bonds))
+        .add("coordination_mean", s.coordination.mean())
+        .add("coordination_sd", s.coordination.sd())
+        .add("particle_radius_mean_m", s.particle_radius.mean())
+        .add("particle_radius_sd_m", s.particle_radius.sd())
+        .add("bond_radius_mean_m", s.bond_radius.mean())
+        .add("bond_radius_sd_m", s.bond_radius.sd())
+        .add("threshold_l", agg.bond_report.threshold_l)
+        .add("bond_volume_ratio", s.binder_ratio)
+        .add("bond_volume_target_reached", agg.bond_report.target_reached)
+        .add("connected", agg.bond_report.connected)
+        .add("runtime_s", agg.runtime_s)
+        .add("generated", generated)
+        .add("seed", seed)
+        .add("mixing_ratio", p.mixing_ratio)
+        .add("agglomerate_radius_m", p.agglomerate_radius)
+        .add("large_radius_m", p.large_radius)
+        .add("small_radius_m", p.small_radius)
+        .add("target_packing_density", p.packing_density)
+        .add("target_binder_ratio", p.binder_ratio)
+        .add("bond_radius_factor", p.bond_radius_factor)
+        .add("overlap_tolerance", p.packing.overlap_tolerance);
+    return j;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    agglo::agglomerate_params p;
+    std::uint64_t seed = 1;
+    std::filesystem::path out = "agglo-out";
+    std::filesystem::path packing_file;
+    bool quiet = false;
+    std::uint64_t max_iterations = p.packing.max_iterations;
+    agglo::cli::parser cli("agglo-generate",
+                           "Generates one random agglomerate of the stochastic microstructure model (paper section 2.1):\n"
+                           "two-point radii by mixing ratio, random placement, force-biased packing, bond network\n"
+                           "(RNG, MST, near pairs) calibrated to the binder volume. Lengths in metres.");
+    cli.option("--mixing-ratio", "A", "volume fraction a of large particles, [0, 1]", &p.mixing_ratio);
+    cli.option("--seed", "N", "random seed (same seed, same agglomerate)", &seed);
+    cli.option("--out", "DIR", "output folder", &out);
+    cli.option("--agglomerate-radius", "M", "radius r of the sampling ball W, m", &p.agglomerate_radius);
+    cli.option("--large-radius", "M", "radius r1 of large particles, m (> r2)", &p.large_radius);
+    cli.option("--small-radius", "M", "radius r2 of small particles, m", &p.small_radius);
+    cli.option("--packing-density", "ETA", "particle volume / vol W, (0, 0.74)", &p.packing_density);
+    cli.option("--binder-ratio", "B", "bond volume / particle volume, > 0", &p.binder_ratio);
+    cli.option("--bond-radius-factor", "KB", "bond radius / smaller particle radius, (0, 1]", &p.bond_radius_factor);
+    cli.option("--overlap-tolerance", "TOL", "force-biased stop: max overlap / smaller radius, (0, 1)",
+               &p.packing.overlap_tolerance);
+    cli.option("--max-iterations", "N", "force-biased iteration limit", &max_iterations);
+    cli.option("--packing", "FILE", "skip the packing: bond the spheres of this particles.csv (x,y,z,radius)",
+               &packing_file);
+    cli.flag("--quiet", "print nothing but errors", &quiet);
+    try {
+        if (!cli.parse(argc, argv)) return 0;
+        p.packing.max_iterations = static_cast<std::size_t>(max_iterations);
+        const bool generated = packing_file.empty();
+        agglo::stochastic_agglomerate agg;
+        if (generated) {
+            agg = agglo::generate_agglomerate(p, seed);
+        } else {
+            p.validate();
+            agg = agglo::bond_agglomerate(agglo::io::load_particles_csv(packing_file),
+                                          agglo::sphere_volume(p.agglomerate_radius), p);
+        }
+        std::filesystem::create_directories(out);
+        agglo::io::save_particles_csv(out / "particles.csv", agg.spheres);
+        agglo::io::save_bonds_csv(out / "bonds.csv", agg.bonds);
+        agglo::io::save_agglomerate_vtk(out / "agglomerate.vtk", agg.spheres, agg.bonds);
+        agglo::io::write_file_atomically(out / "summary.json", summarise(agg, p, seed, generated).str() + "\n");
+        if (!quiet) {
+            const auto& s = agg.statistics;
+            fmt::print("agglomerate: {} particles ({} large, {} small), packing density {:.4f}, max overlap {:.2e}\n",
+                       s.n_particles, s.n_large, s.n_small, s.packing_density, agg.packing_report.max_overlap_rel);
+            fmt::print("bonds: {} ({} spanning tree), coordination {:.3f} +- {:.3f}, threshold l* = {:.4e} m, "
+                       "binder ratio {:.5f}{}\n",
+                       s.n_bonds, agg.bond_report.n_spanning_tree_bonds, s.coordination.mean(), s.coordination.sd(),
+                       agg.bond_report.threshold_l, s.binder_ratio,
+                       agg.bond_report.target_reached ? "" : " (target NOT reachable: the spanning tree alone exceeds it)");
+            fmt::print("generated in {:.1f} ms; wrote {}\n", 1e3 * agg.runtime_s, out.string());
+        }
+        if (!agg.bond_report.connected) {
+            std::fprintf(stderr, "agglo-generate: the bond network is not connected\n");
+            return 2;
+        }
+        return 0;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "agglo-generate: %s\n", e.what());
+        return 1;
+    }
+}

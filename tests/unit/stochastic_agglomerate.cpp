@@ -1,0 +1,84 @@
+#include <catch2/catch.hpp>
+
+#include <agglo/fragments/fragments.hpp>
+#include <agglo/microstructure/stochastic_agglomerate.hpp>
+
+#include <cmath>
+
+TEST_CASE("the paper's model end to end: density, overlaps, containment, binder, connectivity") {
+    for (double a : {0.0, 0.5, 1.0}) {
+        agglo::agglomerate_params p;
+        p.mixing_ratio = a;
+        const auto agg = agglo::generate_agglomerate(p, 11);
+        const auto& s = agg.statistics;
+        // Placement stops at the first sphere that would exceed eta, so the density misses eta by at most one
+        // large sphere's share: v1 / vol W = (0.5 / 4)^3 = 0.002.
+        CHECK(s.packing_density <= p.packing_density);
+        CHECK(s.packing_density > p.packing_density - 0.002);
+        CHECK(agg.packing_report.converged);
+        CHECK(agg.packing_report.max_overlap_rel <= p.packing.overlap_tolerance);
+        for (const auto& c : agg.spheres.centres) CHECK(c.norm() <= p.agglomerate_radius * (1 + 1e-12));
+        CHECK(agg.bond_report.connected);
+        CHECK(agg.bond_report.target_reached);
+        // The calibration picks the step of the volume staircase nearest to the target; one bond of the largest
+        // kind holds well under 0.1 % of the binder at these sizes, so the ratio lands within 1e-3 relative.
+        CHECK(s.binder_ratio == Approx(p.binder_ratio).epsilon(1e-3));
+        CHECK(agglo::find_fragments(agg.spheres, agg.bonds).size() == 1);
+        CHECK(s.n_bonds >= s.n_particles - 1);
+    }
+}
+
+TEST_CASE("same seed, same agglomerate; another seed, another one") {
+    agglo::agglomerate_params p;
+    const auto a = agglo::generate_agglomerate(p, 5), b = agglo::generate_agglomerate(p, 5),
+               c = agglo::generate_agglomerate(p, 6);
+    REQUIRE(a.spheres.size() == b.spheres.size());
+    for (std::size_t i = 0; i < a.spheres.size(); ++i) {
+        REQUIRE(a.spheres.centres[i] == b.spheres.centres[i]);
+        REQUIRE(a.spheres.radii[i] == b.spheres.radii[i]);
+    }
+    REQUIRE(a.bonds.size() == b.bonds.size());
+    for (std::size_t k = 0; k < a.bonds.size(); ++k) REQUIRE((a.bonds[k].i == b.bonds[k].i && a.bonds[k].j == b.bonds[k].j));
+    CHECK(a.bond_report.threshold_l == b.bond_report.threshold_l);
+    CHECK(a.spheres.centres[0] != c.spheres.centres[0]);
+}
+
+TEST_CASE("Figure 5: coordination numbers vary more in mixtures than in one-size agglomerates") {
+    // The paper: SD about 2 near a = 0 and a = 1, almost 4 for a in [0.6, 0.8]. Averaged over three seeds the
+    // realisation-to-realisation scatter of the SD (about 0.1) is far below the gap being tested.
+    auto mean_sd = [](double a) {
+        agglo::agglomerate_params p;
+        p.mixing_ratio = a;
+        double sum = 0;
+        for (std::uint64_t seed = 1; seed <= 3; ++seed) sum += agglo::generate_agglomerate(p, seed).statistics.coordination.sd();
+        return sum / 3;
+    };
+    const double sd0 = mean_sd(0.0), sd07 = mean_sd(0.7), sd1 = mean_sd(1.0);
+    CHECK(sd0 == Approx(2.0).margin(0.5));
+    CHECK(sd1 == Approx(2.0).margin(0.5));
+    CHECK(sd07 > sd0 + 1.0);
+    CHECK(sd07 > sd1 + 1.0);
+}
+
+TEST_CASE("invalid model parameters are named in the error") {
+    auto fails_on = [](auto mutate, const char* name) {
+        agglo::agglomerate_params p;
+        mutate(p);
+        try {
+            (void)agglo::generate_agglomerate(p, 1);
+        } catch (const agglo::invalid_parameter& e) {
+            return e.parameter() == name;
+        }
+        return false;
+    };
+    CHECK(fails_on([](auto& p) { p.mixing_ratio = -0.1; }, "mixing_ratio"));
+    CHECK(fails_on([](auto& p) { p.mixing_ratio = 1.1; }, "mixing_ratio"));
+    CHECK(fails_on([](auto& p) { p.large_radius = 0.1e-3; }, "large_radius"));
+    CHECK(fails_on([](auto& p) { p.packing_density = 0.74; }, "packing_density"));
+    CHECK(fails_on([](auto& p) { p.packing_density = 0.0; }, "packing_density"));
+    CHECK(fails_on([](auto& p) { p.bond_radius_factor = 1.5; }, "bond_radius_factor"));
+    CHECK(fails_on([](auto& p) { p.bond_radius_factor = 0.0; }, "bond_radius_factor"));
+    CHECK(fails_on([](auto& p) { p.binder_ratio = -0.1; }, "binder_ratio"));
+    CHECK(fails_on([](auto& p) { p.small_radius = -1.0; }, "small_radius"));
+    CHECK(fails_on([](auto& p) { p.agglomerate_radius = std::nan(""); }, "agglomerate_radius"));
+}
