@@ -59,3 +59,30 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(generate-unknown-flag agglo-generate ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
   agglo_example_test(generate-missing-file agglo-generate ARGS --packing /nonexistent.csv EXPECT_FAIL ERROR_TEXT nonexistent)
 endif()
+
+if(AGGLO_BUILD_EXAMPLES)
+  set(compress_out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-short)
+  agglo_example_test(compress-short agglo-compress
+    ARGS --quiet --mixing-ratio 1 --max-deformation 0.004 --wall-speed 0.2 --snapshot-interval 1e-4 --out ${compress_out}
+    FILES force_displacement.csv breaks.csv breakage.json force_displacement.png snapshots.vtk.series snapshot_00000.vtk
+          checkpoint.bin
+    JSON breakage.json
+    KEYS breakage_detected n_particles n_bonds steps dt_s runtime_s energy_balance_error)
+  agglo_example_test(compress-from-files agglo-compress
+    ARGS --quiet --in ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-default --max-deformation 0.001 --wall-speed 0.2
+         --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-from-files
+    FILES force_displacement.csv breakage.json JSON breakage.json KEYS n_particles n_bonds energy_balance_error)
+  set_tests_properties("example: compress-from-files" PROPERTIES DEPENDS "example: generate-default")
+  agglo_example_test(compress-bad-speed agglo-compress ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT wall_speed)
+  agglo_example_test(compress-bad-deformation agglo-compress ARGS --max-deformation 2 EXPECT_FAIL ERROR_TEXT max_deformation)
+  agglo_example_test(compress-bad-dt agglo-compress ARGS --dt-fraction 0 EXPECT_FAIL ERROR_TEXT dt_fraction)
+  agglo_example_test(compress-bad-restitution agglo-compress ARGS --restitution 1.5 EXPECT_FAIL ERROR_TEXT restitution)
+  agglo_example_test(compress-bad-poisson agglo-compress ARGS --binder-poisson 0.6 EXPECT_FAIL ERROR_TEXT poisson_ratio)
+  agglo_example_test(compress-bad-choice agglo-compress ARGS --rolling sideways EXPECT_FAIL ERROR_TEXT "not one of")
+  agglo_example_test(compress-unknown-flag agglo-compress ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
+  agglo_example_test(compress-missing-input agglo-compress ARGS --in /nonexistent EXPECT_FAIL ERROR_TEXT nonexistent)
+
+  agglo_example_test(verify-bonds agglo-verify ARGS --quiet --only bonds --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/verify-bonds
+    FILES verification.json)
+  agglo_example_test(verify-unknown-flag agglo-verify ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
+endif()

@@ -107,7 +107,7 @@ TEST_CASE("the composer derives traits and history at compile time; empty slots 
     STATIC_REQUIRE(agglo::musen_hertz_mindlin::range_extension == 0.0);
 }
 
-TEST_CASE("Mindlin: the force never exceeds mu |F_n| and a slip leaves a spring consistent with the force") {
+TEST_CASE("Mindlin: the force never exceeds mu |F_n|, and a slip leaves the spring alone holding the limit force") {
     const agglo::material_table table(glass, {0.2, 0.0, 0.5});
     const auto& p = table(0, 0);
     const agglo::hertz_mindlin law;
@@ -121,13 +121,16 @@ TEST_CASE("Mindlin: the force never exceeds mu |F_n| and a slip leaves a spring 
         const double f_n = r.force.z();
         const agglo::vec3 f_t(r.force.x(), r.force.y(), 0.0);
         REQUIRE(f_t.norm() <= 0.2 * std::abs(f_n) * (1 + 1e-12));
-        // Reconstruct the force from the stored spring and the dashpot: -S_t xi - eta_t v_t.
+        // Reconstruct the force from the stored spring: -S_t xi - eta_t v_t while sticking; -S_t xi alone after a
+        // slip (the dashpot is not folded into the spring).
         const auto normal = law.normal.evaluate(k, p);
         const double s_t = law.tangential.stiffness(k, p, normal);
         const double eta_t = law.damping.evaluate(k, p, s_t);
-        const agglo::vec3 rebuilt = -s_t * h.tangential.displacement - eta_t * k.tangential_velocity;
+        const bool sliding = f_t.norm() >= 0.2 * std::abs(f_n) * (1 - 1e-12);
+        const agglo::vec3 rebuilt =
+            -s_t * h.tangential.displacement - (sliding ? 0.0 : eta_t) * k.tangential_velocity;
         REQUIRE((rebuilt - f_t).norm() <= 1e-9 * f_t.norm() + 1e-300);
-        slid = slid || f_t.norm() >= 0.2 * std::abs(f_n) * (1 - 1e-12);
+        slid = slid || sliding;
     }
     CHECK(slid);
 }

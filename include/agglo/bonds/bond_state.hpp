@@ -126,6 +126,13 @@ public:
     [[nodiscard]] double released_energy() const noexcept { return released_energy_; }
     [[nodiscard]] double dissipated_energy() const noexcept { return dissipated_energy_; }
 
+    // Every member, for checkpoints (io/binary_archive.hpp): restoring gives back exactly this state.
+    template <class Archive>
+    void serialize(Archive& a) {
+        a(i_, j_, id_, radius_, length0_, area_over_length0_, previous_, inverse_previous_length_, shear_, bend_,
+          twist_, break_code_, breaks_, created_, evaluated_, released_energy_, dissipated_energy_);
+    }
+
 private:
     friend struct detail::bond_state_access;
 

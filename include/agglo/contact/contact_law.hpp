@@ -41,6 +41,8 @@ struct contact_result {
     vec3 force = vec3::Zero();     // on i (j receives the opposite), N
     vec3 torque_i = vec3::Zero();  // N m
     vec3 torque_j = vec3::Zero();  // N m
+    vec3 rolling_torque_i = vec3::Zero();  // the rolling-resistance part of torque_i, N m
+    vec3 rolling_torque_j = vec3::Zero();
     double normal_energy = 0.0;      // elastic energy stored in the normal spring, J
     double tangential_energy = 0.0;  // J
     double rolling_energy = 0.0;     // J
@@ -173,6 +175,8 @@ struct contact_law {
             const rolling_response r = rolling.evaluate(k, p, normal_part, rh, dt);
             out.torque_i += r.torque_i;
             out.torque_j += r.torque_j;
+            out.rolling_torque_i = r.torque_i;
+            out.rolling_torque_j = r.torque_j;
             out.rolling_energy = r.energy;
             out.rolling_loss = r.loss;
         }

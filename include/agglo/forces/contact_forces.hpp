@@ -52,6 +52,10 @@ struct contact_options {
     double dt = 0.0;  // time step, s, > 0: springs advance by v dt and losses are power x dt
     // Material of each particle (ids into the material_table); empty: every particle is material 0.
     std::span<const material_id> material_ids{};
+    // When not empty (one per particle), the rolling-resistance torques are also added here, so that their work can
+    // be taken with the mid-step spin after the kick (rolling_work_midpoint): the booked rolling_loss uses the
+    // half-step-old spin, which misjudges a constant torque whose particle's spin flips sign within a step.
+    std::span<vec3> rolling_torques{};
 };
 
 // Energy terms of one step, J.
@@ -109,6 +113,10 @@ inline void check_contact_options(const contact_options& options, std::size_t pa
         throw invalid_parameter("material_ids", static_cast<double>(options.material_ids.size()),
                                 "empty or one id per particle (" +
                                     detail::format_number(static_cast<double>(particles)) + ")");
+    if (!options.rolling_torques.empty() && options.rolling_torques.size() != particles)
+        throw invalid_parameter("rolling_torques", static_cast<double>(options.rolling_torques.size()),
+                                "empty or one per particle (" + detail::format_number(static_cast<double>(particles)) +
+                                    ")");
     for (material_id id : options.material_ids)
         if (id >= materials.size())
             throw invalid_parameter("material id", static_cast<double>(id),
@@ -221,6 +229,10 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
             auto torque = state.torques();
             torque[i] += r.torque_i;
             torque[j] += r.torque_j;
+            if (!options.rolling_torques.empty()) {
+                options.rolling_torques[i] += r.rolling_torque_i;
+                options.rolling_torques[j] += r.rolling_torque_j;
+            }
         }
         detail::add_energy(out.energy, r);
         ++out.contacts;
@@ -290,6 +302,7 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
             if constexpr (rotation) {
                 auto torque = state.torques();
                 torque[i] += r.torque_i;
+                if (!options.rolling_torques.empty()) options.rolling_torques[i] += r.rolling_torque_i;
             }
             detail::add_energy(out.energy, r);
             ++out.contacts;
@@ -297,6 +310,24 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
         wall.record_step(on_particles, dt);
     }
     return out;
+}
+
+// Work done on the particles by the rolling torques collected in `rolling_torques` over the step just integrated,
+// with the mid-step spin w(t) = w(t + dt/2) - (kick / 2) M_total / I (the torques are still in the state after
+// leapfrog::step, and `kick` is the step's kick, dt or dt/2 for the first one). This is the energy the leapfrog
+// scheme really exchanges with these torques: the kinetic energy of rotation changes by exactly the sum of
+// M . w(t) dt over all torques. Negative for resistance. Cost: O(N).
+template <RotationalState S>
+[[nodiscard]] double rolling_work_midpoint(S& state, std::span<const vec3> rolling_torques, double dt, double kick) {
+    auto w = state.angular_velocities();
+    auto t = state.torques();
+    auto inverse_inertia = state.inverse_inertias();
+    double work = 0.0;
+    for (std::size_t i = 0; i < rolling_torques.size(); ++i) {
+        const vec3 mid_spin = vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i]);
+        work += rolling_torques[i].dot(mid_spin);
+    }
+    return work * dt;
 }
 
 }  // namespace agglo

@@ -71,6 +71,12 @@ public:
         work_ += force_on_particles.dot(velocity_) * dt;
     }
 
+    // The moving part of the state, for checkpoints (io/binary_archive.hpp).
+    template <class Archive>
+    void serialize(Archive& a) {
+        a(point_, velocity_, force_, work_);
+    }
+
 private:
     vec3 point_;
     vec3 normal_;

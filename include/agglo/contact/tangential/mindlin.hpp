@@ -3,15 +3,18 @@
 //     S_t = 8 G* a,   spring displacement xi stored per contact,   F_t = -S_t xi - eta_t v_t,   |F_t| <= mu |F_n|.
 // Each step xi is first turned into the current contact plane (its normal component removed and its length kept),
 // then advanced by v_t dt. When the trial force exceeds the Coulomb limit the contact slides: the force is scaled
-// onto the limit and xi is reset to the displacement that, with the dashpot, gives exactly that force, so the next
-// step starts from a consistent spring.
+// onto the limit and xi is reset to the displacement whose spring force alone is that limit force, xi = -F_t / S_t.
+// (Resetting it so that spring and dashpot together give the limit, as LAMMPS does, leaves the spring pointing along
+// the slip whenever the dashpot alone exceeds the limit; as the contact grows the spring then outgrows the dashpot
+// and friction pushes the slip on for many steps: agglo-verify's Chung & Ooi tests 6 and 8 showed friction impulses
+// 4-10 % below mu J_n that way.)
 //
 // Energy: the spring stores U = S_t |xi|^2 / 2. Each step books as dissipated what the tangential force took from
 // the relative motion, -F_t . v_t dt, less what U gained since the previous step (U is kept in the history), so
 // the account closes: stored + dissipated = work done on the contact. A sliding step books it as slip (steady
 // sliding: mu |F_n| |v_t| dt), a sticking one as damping (eta_t |v_t|^2 dt plus two effects of the model that no
-// separate term describes: U is not a potential, since S_t follows the overlap, and the slip reset preloads the
-// spring against the dashpot; in a damped oblique impact they make the sticking share differ from the dashpot's
+// separate term describes: U is not a potential, since S_t follows the overlap, and the slip reset leaves the
+// spring loaded to the full limit; in a damped oblique impact they make the sticking share differ from the dashpot's
 // own eta_t |v_t|^2 dt by tens of per cent, while the total still closes against the kinetic energy lost).
 // Cost: one division per contact and step, and a square root and a division more when sliding (the spring's turn
 // takes a square root only when the contact plane turned by more than about half a degree in one step).
@@ -71,7 +74,7 @@ struct mindlin_tangential {
             const double magnitude = std::sqrt(force2);
             const double inverse = 1.0 / (magnitude * in.stiffness);
             force *= in.critical_force * in.stiffness * inverse;
-            xi = (magnitude * inverse) * (dashpot - force);
+            xi = -(magnitude * inverse) * force;
         }
         r.energy = 0.5 * in.stiffness * xi.squaredNorm();
         const double loss = -force.dot(k.tangential_velocity) * dt - (r.energy - h.energy);

@@ -1,0 +1,303 @@
+// agglo-compress: uniaxial compression of one bonded agglomerate between two steel walls (paper section 2.2), its
+// primary breakage from the microstructure (section 2.3) and the measures of section 3.
+#include <agglo/experiments/uniaxial_compression.hpp>
+#include <agglo/io/binary_archive.hpp>
+#include <agglo/io/agglomerate_files.hpp>
+#include <agglo/io/json.hpp>
+#include <agglo/io/plot.hpp>
+#include <agglo/io/vtk.hpp>
+#include <agglo/microstructure/stochastic_agglomerate.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include "common/cli.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct options {
+    double mixing_ratio = 0.5;
+    std::uint64_t seed = 1;
+    fs::path in, out = "agglo-compress-out";
+    std::string rolling = "constant";
+    std::string bonded_contacts = "parallel";
+    double snapshot_interval = 4e-3;  // s; 0 writes none
+    double checkpoint_interval = 60;  // s of wall time between checkpoints; 0 writes none
+    bool resume = false;
+    bool quiet = false;
+    std::string fingerprint;  // the options that define the run, so a resume cannot mix two runs
+};
+
+std::string criterion_name(agglo::bond_break_criterion c) {
+    return c == agglo::bond_break_criterion::tensile ? "tensile" : "shear";
+}
+
+template <class Run>
+void save_snapshot(const Run& run, const fs::path& dir, std::size_t index,
+                   std::vector<std::pair<std::string, double>>& series) {
+    const auto& state = run.state();
+    std::vector<agglo::vec3> points(state.positions().begin(), state.positions().end());
+    agglo::io::vtk_polydata poly(std::move(points));
+    poly.add_point_data("radius", std::vector<double>(state.radii().begin(), state.radii().end()));
+    const agglo::fragment_set fragments = run.current_fragments();
+    std::vector<double> label(fragments.label.begin(), fragments.label.end());
+    std::vector<double> debris(state.size());
+    for (std::size_t i = 0; i < state.size(); ++i)
+        debris[i] = fragments.particle_count[fragments.label[i]] < run.params().criterion.min_fragment_particles;
+    poly.add_point_data("fragment", std::move(label));
+    poly.add_point_data("debris", std::move(debris));
+    const auto& bonds = run.bonds();
+    std::vector<double> bond_radius;
+    for (std::size_t k = 0; k < bonds.size(); ++k) {
+        poly.add_line(bonds.first(k), bonds.second(k));
+        bond_radius.push_back(bonds.radius(k));
+    }
+    poly.add_line_data("bond_radius", std::move(bond_radius));
+    const std::string name = fmt::format("snapshot_{:05d}.vtk", index);
+    poly.save(dir / name, fmt::format("agglo compression t = {:.6e} s", run.time()));
+    series.emplace_back(name, run.time());
+    agglo::io::save_vtk_series(dir / "snapshots.vtk.series", series);
+}
+
+template <class Run>
+void write_results(const Run& run, const options& o, double runtime_s) {
+    const auto& samples = run.samples();
+    agglo::io::csv_writer fd({"time_s", "displacement_m", "force_N", "force_lower_N", "wall_work_J", "kinetic_energy_J",
+                              "broken_bonds"});
+    for (const auto& s : samples)
+        fd.row(s.time, s.displacement, s.force, s.force_lower, s.wall_work, s.kinetic_energy, s.broken_bonds);
+    fd.save(o.out / "force_displacement.csv");
+
+    agglo::io::csv_writer br({"time_s", "bond", "i", "j", "criterion"});
+    for (const auto& b : run.breaks()) br.row(b.time, b.bond, b.i, b.j, criterion_name(b.criterion));
+    br.save(o.out / "breaks.csv");
+
+    const auto& b = run.breakage();
+    agglo::io::json_object j;
+    j.add("breakage_detected", b.detected)
+        .add("breakage_time_s", b.detected ? b.time : std::nan(""))
+        .add("breakage_displacement_m", b.detected ? b.displacement : std::nan(""))
+        .add("max_force_before_break_N", b.detected ? b.max_force_before : std::nan(""))
+        .add("breakage_energy_J_per_kg", b.detected ? run.breakage_energy_per_mass() : std::nan(""))
+        .add("deformation_at_break", b.detected ? run.deformation_at_break() : std::nan(""))
+        .add("damage_ratio", b.detected ? b.damage.damage_ratio : std::nan(""))
+        .add("damage_ratio_volume", b.detected ? b.damage.damage_ratio_volume : std::nan(""))
+        .add("thin_broken_bond_volume_fraction", b.detected ? b.damage.thin_broken_volume_fraction : std::nan(""))
+        .add("thick_broken_bond_volume_fraction", b.detected ? b.damage.thick_broken_volume_fraction : std::nan(""))
+        .add("largest_fragment_volume_fraction", b.detected ? b.fragments.largest_fragment_volume_fraction : std::nan(""))
+        .add("second_fragment_volume_fraction", b.detected ? b.fragments.second_fragment_volume_fraction : std::nan(""))
+        .add("rest_volume_fraction", b.detected ? b.fragments.rest_volume_fraction : std::nan(""))
+        .add("n_fragments_at_break", static_cast<std::uint64_t>(b.fragments.n_fragments))
+        .add("n_particles", static_cast<std::uint64_t>(run.state().size()))
+        .add("n_bonds", static_cast<std::uint64_t>(run.initial_bonds()))
+        .add("n_broken_bonds_end", static_cast<std::uint64_t>(run.broken_bonds()))
+        .add("steps", static_cast<std::uint64_t>(run.steps()))
+        .add("dt_s", run.dt())
+        .add("simulated_time_s", run.time())
+        .add("final_deformation", run.displacement() / run.initial_height())
+        .add("stopped_by", run.params().stop_after_break && b.detected ? "stop_after_break" : "max_deformation")
+        .add("initial_height_m", run.initial_height())
+        .add("agglomerate_mass_kg", run.mass())
+        .add("runtime_s", runtime_s)
+        .add("particle_steps_per_s", static_cast<double>(run.state().size()) * static_cast<double>(run.steps()) / runtime_s)
+        .add("energy_balance_error", run.energy_balance_error())
+        .add("wall_work_J", run.wall_work())
+        .add("contact_law", o.rolling == "constant" ? "hertz-mindlin, constant rolling torque (MUSEN)"
+                            : o.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
+                                                            : "hertz-mindlin, no rolling resistance")
+        .add("bonded_contacts", o.bonded_contacts)
+        .add("wall_speed_m_per_s", run.params().wall_speed)
+        .add("dt_fraction", run.params().dt_fraction)
+        .add("mixing_ratio", o.in.empty() ? o.mixing_ratio : std::nan(""))
+        .add("seed", o.seed);
+    agglo::io::write_file_atomically(o.out / "breakage.json", j.str() + "\n");
+
+    std::vector<double> u, f;
+    for (const auto& s : samples) {
+        u.push_back(1e3 * s.displacement);
+        f.push_back(s.force);
+    }
+    agglo::io::figure fig;
+    auto& p = fig.at(0, 0);
+    p.title("Uniaxial compression").x_label("displacement / mm").y_label("force / N");
+    p.line(u, f, "upper wall");
+    if (b.detected) p.annotate(1e3 * b.displacement, b.force_at_break, "primary breakage");
+    fig.save(o.out / "force_displacement.png");
+}
+
+template <class Law>
+int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds, const agglo::compression_params& params,
+             const options& o) {
+    const auto start = std::chrono::steady_clock::now();
+    agglo::uniaxial_compression<Law> run(spheres, bonds, params);
+    fs::create_directories(o.out);
+    std::vector<std::pair<std::string, double>> series;
+    std::size_t snapshots = 0;
+    double next_snapshot = 0.0, earlier_runtime = 0.0;
+    const fs::path checkpoint_path = o.out / "checkpoint.bin";
+    auto save_checkpoint = [&] {
+        agglo::io::binary_writer a;
+        std::vector<double> times;
+        for (const auto& entry : series) times.push_back(entry.second);
+        const double runtime = earlier_runtime + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        a(std::vector<char>(o.fingerprint.begin(), o.fingerprint.end()), snapshots, next_snapshot, times, runtime);
+        const std::string state = run.checkpoint();
+        a(std::vector<char>(state.begin(), state.end()));
+        agglo::io::write_file_atomically(checkpoint_path, a.bytes());
+    };
+    if (o.resume && fs::exists(checkpoint_path)) {
+        const std::string bytes = agglo::io::read_file(checkpoint_path);
+        agglo::io::binary_reader a(bytes);
+        std::vector<char> fingerprint, state;
+        std::vector<double> times;
+        a(fingerprint, snapshots, next_snapshot, times, earlier_runtime, state);
+        if (std::string(fingerprint.begin(), fingerprint.end()) != o.fingerprint)
+            throw agglo::error(checkpoint_path.string() + " was written by a run with other options: resume it with "
+                               "the same options, or start afresh in another --out folder");
+        run.restore(std::string_view(state.data(), state.size()));
+        for (std::size_t k = 0; k < times.size(); ++k) series.emplace_back(fmt::format("snapshot_{:05d}.vtk", k), times[k]);
+        if (!o.quiet)
+            fmt::print("resumed from {} at t = {:.6e} s ({} steps done)\n", checkpoint_path.string(), run.time(), run.steps());
+    } else if (o.resume && !o.quiet) {
+        fmt::print("no checkpoint in {}: starting afresh\n", o.out.string());
+    }
+    auto last_checkpoint = std::chrono::steady_clock::now();
+    auto snapshot_if_due = [&] {
+        if (o.snapshot_interval > 0 && run.time() + 0.5 * run.dt() >= next_snapshot) {
+            save_snapshot(run, o.out, snapshots++, series);
+            next_snapshot += o.snapshot_interval;
+        }
+    };
+    snapshot_if_due();
+    const bool tty = ::isatty(2);
+    auto last_print = start;
+    if (!o.quiet)
+        fmt::print("{} particles, {} bonds, dt = {:.4e} s, initial height {:.4f} mm, wall at {} m/s\n",
+                   run.state().size(), run.initial_bonds(), run.dt(), 1e3 * run.initial_height(),
+                   params.wall_speed);
+    run.run([&](const auto& r) {
+        snapshot_if_due();
+        const auto now = std::chrono::steady_clock::now();
+        if (o.checkpoint_interval > 0 && now - last_checkpoint >= std::chrono::duration<double>(o.checkpoint_interval)) {
+            save_checkpoint();
+            last_checkpoint = now;
+        }
+        if (o.quiet || now - last_print < std::chrono::seconds(2)) return;
+        last_print = now;
+        const double done = r.progress_fraction();
+        const double elapsed = std::chrono::duration<double>(now - start).count();
+        const int width = 30, filled = static_cast<int>(done * width);
+        fmt::print(stderr, "{}[{}{}] {:5.1f}%  displacement {:.3f} mm  force {:8.3f} N  broken {}  ETA {:.0f} s{}",
+                   tty ? "\r" : "", std::string(static_cast<std::size_t>(filled), '#'),
+                   std::string(static_cast<std::size_t>(width - filled), '.'), 100 * done, 1e3 * r.displacement(),
+                   r.upper_force(), r.broken_bonds(), done > 0 ? elapsed * (1 - done) / done : 0.0, tty ? "" : "\n");
+        std::fflush(stderr);
+    });
+    if (tty && !o.quiet) fmt::print(stderr, "\n");
+    const double runtime =
+        earlier_runtime + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    write_results(run, o, runtime);
+    if (o.checkpoint_interval > 0) save_checkpoint();
+    if (!o.quiet) {
+        const auto& b = run.breakage();
+        if (b.detected)
+            fmt::print("primary breakage at {:.3f} mm ({:.1f} % of the height): max force {:.3f} N, energy {:.4e} J/kg, "
+                       "damage ratio {:.3f}, fragments {:.2f} + {:.2f} of the volume\n",
+                       1e3 * b.displacement, 100 * run.deformation_at_break(), b.max_force_before,
+                       run.breakage_energy_per_mass(), b.damage.damage_ratio,
+                       b.fragments.largest_fragment_volume_fraction, b.fragments.second_fragment_volume_fraction);
+        else
+            fmt::print("no primary breakage up to {:.1f} % deformation\n", 100 * run.displacement() / run.initial_height());
+        fmt::print("{} steps in {:.1f} s ({:.3e} particle-steps/s), energy balance error {:.2e}; wrote {}\n", run.steps(),
+                   runtime, static_cast<double>(run.state().size()) * static_cast<double>(run.steps()) / runtime,
+                   run.energy_balance_error(), o.out.string());
+    }
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    options o;
+    agglo::compression_params c;
+    agglo::agglomerate_params g;
+    agglo::cli::parser cli("agglo-compress",
+                           "Compresses one bonded agglomerate between two steel walls (paper section 2.2), finds its\n"
+                           "primary breakage from the microstructure (section 2.3) and reports the measures of section 3.\n"
+                           "With no arguments: the default agglomerate (mixing ratio 0.5, seed 1) at the paper's settings.");
+    cli.option("--mixing-ratio", "A", "mixing ratio of the generated agglomerate, [0, 1]", &o.mixing_ratio);
+    cli.option("--seed", "N", "seed of the generated agglomerate", &o.seed);
+    cli.option("--in", "DIR", "compress DIR/particles.csv and DIR/bonds.csv (as agglo-generate writes) instead", &o.in);
+    cli.option("--out", "DIR", "output folder", &o.out);
+    cli.option("--wall-speed", "V", "speed of the upper wall, m/s", &c.wall_speed);
+    cli.option("--max-deformation", "F", "stop at this displacement / initial height, (0, 1)", &c.max_deformation);
+    cli.option("--dt-fraction", "F", "time step / smallest Rayleigh time, (0, 1]", &c.dt_fraction);
+    cli.option("--output-interval", "S", "time between force samples, s", &c.output_interval);
+    cli.option("--snapshot-interval", "S", "time between VTK snapshots, s (0: none)", &o.snapshot_interval);
+    cli.flag("--stop-after-break", "stop --stop-margin after the primary breakage", &c.stop_after_break);
+    cli.option("--stop-margin", "F", "extra displacement / initial height after the breakage", &c.stop_margin);
+    cli.option("--restitution", "E", "restitution coefficient of all contacts, (0, 1]", &c.particle_particle.restitution);
+    cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
+    cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
+    cli.choice("--rolling", {"constant", "spring-dashpot", "none"}, "rolling resistance model", &o.rolling);
+    cli.choice("--bonded-contacts", {"parallel", "excluded"},
+               "contact between bonded particles: in parallel with the bond, or none until it breaks", &o.bonded_contacts);
+    cli.option("--particle-youngs-modulus", "PA", "Young's modulus of the particles", &c.particle.youngs_modulus);
+    cli.option("--particle-poisson", "NU", "Poisson ratio of the particles", &c.particle.poisson_ratio);
+    cli.option("--particle-density", "KG_M3", "density of the particles", &c.particle.density);
+    cli.option("--wall-youngs-modulus", "PA", "Young's modulus of the walls", &c.wall.youngs_modulus);
+    cli.option("--wall-poisson", "NU", "Poisson ratio of the walls", &c.wall.poisson_ratio);
+    cli.option("--binder-youngs-modulus", "PA", "Young's modulus of the bonds", &c.binder.youngs_modulus);
+    cli.option("--binder-poisson", "NU", "Poisson ratio of the bonds", &c.binder.poisson_ratio);
+    cli.option("--tensile-strength", "PA", "tensile strength of the bonds", &c.binder.tensile_strength);
+    cli.option("--shear-strength", "PA", "shear strength of the bonds", &c.binder.shear_strength);
+    cli.option("--bond-damping-time", "S", "stiffness-proportional bond damping time (0: none, as MUSEN)",
+               &c.binder.damping_time);
+    cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
+               &c.criterion.largest_fraction);
+    cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &c.criterion.min_fragment_particles);
+    cli.option("--thick-bond-radius", "M", "bonds thicker than this count as thick", &c.thick_bond_radius);
+    cli.option("--skin-fraction", "F", "Verlet skin / smallest particle radius", &c.skin_fraction);
+    cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints (0: none)", &o.checkpoint_interval);
+    cli.flag("--resume", "continue from DIR/checkpoint.bin of an interrupted run with the same options", &o.resume);
+    cli.flag("--quiet", "print nothing but errors", &o.quiet);
+    try {
+        if (!cli.parse(argc, argv)) return 0;
+        for (int k = 1; k < argc; ++k) {
+            const std::string_view arg = argv[k];
+            if (arg == "--resume" || arg == "--quiet") continue;
+            if (arg == "--checkpoint-interval" || arg == "--out") {
+                ++k;
+                continue;
+            }
+            o.fingerprint += std::string(arg) + '\n';
+        }
+        c.particle_wall = c.particle_particle;
+        c.bonded_contacts = o.bonded_contacts == "parallel" ? agglo::bonded_contact_model::parallel
+                                                            : agglo::bonded_contact_model::excluded;
+        agglo::sphere_packing spheres;
+        agglo::bond_set bonds;
+        if (o.in.empty()) {
+            g.mixing_ratio = o.mixing_ratio;
+            auto agg = agglo::generate_agglomerate(g, o.seed);
+            spheres = std::move(agg.spheres);
+            bonds = std::move(agg.bonds);
+        } else {
+            spheres = agglo::io::load_particles_csv(o.in / "particles.csv");
+            bonds = agglo::io::load_bonds_csv(o.in / "bonds.csv", spheres);
+        }
+        if (o.rolling == "constant") return compress<agglo::musen_hertz_mindlin>(spheres, bonds, c, o);
+        if (o.rolling == "spring-dashpot") return compress<agglo::hertz_mindlin_rolling_c>(spheres, bonds, c, o);
+        return compress<agglo::hertz_mindlin>(spheres, bonds, c, o);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "agglo-compress: %s\n", e.what());
+        return 1;
+    }
+}

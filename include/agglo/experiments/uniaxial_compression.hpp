@@ -1,0 +1,437 @@
+// Uniaxial compression of one bonded agglomerate between two plane walls (paper section 2.2) with detection of its
+// primary breakage from the microstructure (section 2.3) and the measures of section 3.
+//
+// The scene: particles of one material (glass) joined by solid bonds (bonded-particle model, binder material), a
+// fixed lower wall touching the lowest particle and an upper wall touching the highest one, moving down at constant
+// speed; the contact law (a compile-time parameter, MUSEN's Hertz-Mindlin with constant rolling torque by default)
+// acts between particles that are not joined by an intact bond and between particles and walls. Leapfrog
+// integration with dt = dt_fraction x the smallest Rayleigh time. The run stops at max_deformation of the initial
+// height, or, when asked, a margin after the primary breakage.
+//
+// Breakage: after every step in which bonds broke, the fragments over the intact bonds are found by union-find and
+// the paper's criterion is evaluated (fragments/breakage_criterion.hpp). The first time it holds is the primary
+// breakage, dated like the break log by the positions the bonds broke on (the start of the step); the maximum wall
+// force up to it is tracked every step (not only at output times), and the breakage energy is the wall work up to
+// that moment.
+//
+// Energy: wall work = kinetic + elastic (contacts and bonds) + dissipated (contact damping, friction, rolling, bond
+// damping) + the elastic energy released by broken bonds; energy_balance_error() is the relative residual.
+//
+// Cost per step: O(N) integration and list checks, O(contacts) and O(bonds) forces; O(N + bonds) per step with breaks.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "agglo/bonds/bond_set.hpp"
+#include "agglo/bonds/bond_state.hpp"
+#include "agglo/bonds/solid_bond.hpp"
+#include "agglo/contact/materials.hpp"
+#include "agglo/contact/presets.hpp"
+#include "agglo/core/error.hpp"
+#include "agglo/core/particles.hpp"
+#include "agglo/forces/bond_forces.hpp"
+#include "agglo/forces/contact_forces.hpp"
+#include "agglo/fragments/breakage_criterion.hpp"
+#include "agglo/fragments/breakage_measures.hpp"
+#include "agglo/fragments/fragments.hpp"
+#include "agglo/integrate/leapfrog.hpp"
+#include "agglo/integrate/timestep.hpp"
+#include "agglo/io/binary_archive.hpp"
+#include "agglo/spatial/pair_list.hpp"
+#include "agglo/walls/plane_wall.hpp"
+
+namespace agglo {
+
+// Contact between two particles joined by an intact bond. `parallel`: wherever their surfaces touch, the contact
+// law acts in parallel with the bond, as in Potyondy & Cundall's bonded-particle model (the binder bridge does not
+// let the glass spheres pass through each other). `excluded`: no contact while the bond holds, contact resumes when
+// it breaks (physics.md section 4). Under compression bonded spheres then interpenetrate by up to about 10 % of their
+// radius, and a bond that breaks there switches on a Hertz contact at that overlap: the stored energy appears from
+// nothing and the agglomerate bursts (docs/design.md).
+enum class bonded_contact_model { parallel, excluded };
+
+// Defaults: the paper's Tables 1 and 3 and section 2.2; restitution and binder Poisson ratio are not in the paper
+// (physics.md section 1).
+struct compression_params {
+    material particle{6e10, 0.21, 2500.0};                 // glass: E (Pa), nu, density (kg/m^3)
+    material wall{2e11, 0.3, 7850.0};                      // steel
+    interaction particle_particle{0.2, 0.05, 0.5};         // friction, rolling friction, restitution
+    interaction particle_wall{0.2, 0.05, 0.5};
+    solid_bond_parameters binder{4e8, 0.3, 5e7, 5e7, 0.0};  // HPMC: E, nu, tensile and shear strength (Pa), damping
+    double wall_speed = 0.02;          // m/s, > 0
+    double max_deformation = 0.35;     // stop at this wall displacement / initial height, (0, 1)
+    double dt_fraction = 0.1;          // time step / smallest Rayleigh time, (0, 1]
+    double output_interval = 0.4e-3;   // s between recorded samples of the force curve, > 0
+    bool stop_after_break = false;     // stop stop_margin after the primary breakage instead of at max_deformation
+    double stop_margin = 0.02;         // extra displacement / initial height after the breakage, >= 0
+    double skin_fraction = 0.4;        // Verlet skin / smallest particle radius, > 0
+    double thick_bond_radius = 0.15e-3;  // m: bonds thicker than this count as thick (k_b (r1 + r2) / 2 in the paper)
+    breakage_criterion criterion{};
+    bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
+
+    void validate() const {
+        agglo::validate(particle);
+        agglo::validate(wall);
+        agglo::validate(particle_particle);
+        agglo::validate(particle_wall);
+        (void)solid_bond(binder);
+        require_positive("wall_speed", wall_speed);
+        require_open("max_deformation", max_deformation, 0.0, 1.0);
+        require_left_open("dt_fraction", dt_fraction, 0.0, 1.0);
+        require_positive("output_interval", output_interval);
+        require_non_negative("stop_margin", stop_margin);
+        require_positive("skin_fraction", skin_fraction);
+        require_positive("thick_bond_radius", thick_bond_radius);
+        criterion.validate();
+    }
+};
+
+// One row of the force-displacement record.
+struct compression_sample {
+    double time = 0.0;              // s
+    double displacement = 0.0;      // m, of the upper wall
+    double force = 0.0;             // N, compressive force on the upper wall
+    double force_lower = 0.0;       // N, compressive force on the lower wall
+    double wall_work = 0.0;         // J, work done by the walls on the particles
+    double kinetic_energy = 0.0;    // J
+    std::size_t broken_bonds = 0;
+};
+
+struct primary_breakage {
+    bool detected = false;
+    double time = 0.0;               // s
+    double displacement = 0.0;       // m
+    double max_force_before = 0.0;   // N, the largest force on the upper wall up to the breakage
+    double force_at_break = 0.0;     // N, on the upper wall in the step of the breakage
+    double wall_work = 0.0;          // J, up to the breakage
+    std::size_t step = 0;
+    breakage_state fragments;        // volume fractions at the breakage
+    bond_damage damage;              // broken bonds up to the breakage
+};
+
+template <class Law = musen_hertz_mindlin>
+class uniaxial_compression {
+public:
+    using history = history_of<Law>;
+    static constexpr bool has_rolling = !is_none_v<typename Law::rolling_type>;
+
+    uniaxial_compression(const sphere_packing& spheres, const bond_set& bonds, const compression_params& params,
+                         Law law = {})
+        : params_(params), law_(law), bond_law_(params.binder), pairs_(1.0), wall_contacts_(1.0) {
+        params_.validate();
+        if (spheres.size() < 2) throw invalid_parameter("particles", static_cast<double>(spheres.size()), "[2, inf)");
+        state_ = particle_state<true>(spheres, params_.particle.density);
+        materials_ = material_table(params_.particle, params_.particle_particle);
+        const material_id wall_material = materials_.add(params_.wall, params_.particle_wall);
+        materials_.set_interaction(0, wall_material, params_.particle_wall);
+
+        double r_min = std::numeric_limits<double>::infinity(), z_lo = r_min, z_hi = -r_min;
+        for (std::size_t i = 0; i < spheres.size(); ++i) {
+            r_min = std::min(r_min, spheres.radii[i]);
+            z_lo = std::min(z_lo, spheres.centres[i].z() - spheres.radii[i]);
+            z_hi = std::max(z_hi, spheres.centres[i].z() + spheres.radii[i]);
+            particle_volume_ += sphere_volume(spheres.radii[i]);
+        }
+        initial_height_ = z_hi - z_lo;
+        mass_ = params_.particle.density * particle_volume_;
+        walls_.emplace_back(vec3(0, 0, z_lo), vec3::UnitZ(), wall_material);
+        walls_.emplace_back(vec3(0, 0, z_hi), -vec3::UnitZ(), wall_material, vec3(0, 0, -params_.wall_speed));
+
+        const double skin = params_.skin_fraction * r_min;
+        pairs_ = pair_list<history>(skin);
+        wall_contacts_ = wall_contact_list<history>(skin);
+        bonds_ = bond_state(spheres, bonds);
+        for (const bond& b : bonds) {
+            if (params_.bonded_contacts == bonded_contact_model::excluded) pairs_.exclude(b.i, b.j);
+            bond_radius_.push_back(b.radius);
+            bond_volume_.push_back(b.volume);
+        }
+        broken_flag_.assign(bonds.size(), 0);
+        if constexpr (has_rolling) rolling_torque_.assign(spheres.size(), vec3::Zero());
+        dt_ = params_.dt_fraction * rayleigh_time(params_.particle, r_min);
+        integrator_ = leapfrog(dt_);
+        samples_.push_back(compression_sample{});
+        next_output_ = params_.output_interval;
+    }
+
+    // One DEM step, with breakage detection and recording.
+    void step() {
+        bool any_break = false;
+        // Bonds break on the positions at the start of the step: that moment is the breakage, as in the break log.
+        const double time_before = integrator_.time(), work_before = wall_work();
+        const double kick = integrator_.steps() == 0 ? 0.5 * dt_ : dt_;
+        agglo::contact_energy step_energy;
+        if constexpr (has_rolling)
+            std::fill(rolling_torque_.begin(), rolling_torque_.end(), vec3::Zero());
+        integrator_.step(state_, [&](particle_state<true>& s) {
+            contact_options options{dt_};
+            if constexpr (has_rolling) options.rolling_torques = rolling_torque_;
+            const auto between = accumulate_contact_forces(s, law_, pairs_, materials_, options);
+            const auto on_walls =
+                accumulate_wall_forces(s, law_, std::span<plane_wall>(walls_), wall_contacts_, materials_, options);
+            step_energy = between.energy + on_walls.energy;
+            const auto bonded = accumulate_bond_forces(s, bonds_, bond_law_, integrator_.time(), dt_);
+            for (const bond_break& b : bonded.broken) {
+                if (params_.bonded_contacts == bonded_contact_model::excluded)
+                    pairs_.include(static_cast<std::uint32_t>(b.i), static_cast<std::uint32_t>(b.j));
+                broken_flag_[b.bond] = 1;
+                ++broken_count_;
+            }
+            any_break = !bonded.broken.empty();
+        });
+        if constexpr (has_rolling) {
+            // Rolling losses from the work the torques really did in this step (see rolling_work_midpoint).
+            const double work = rolling_work_midpoint(state_, rolling_torque_, dt_, kick);
+            step_energy.rolling_loss = -work - (step_energy.rolling_elastic - energy_.rolling_elastic);
+        }
+        energy_.add_step(step_energy);
+        for (plane_wall& w : walls_) w.advance(dt_);
+        // Overlaps left by the packing (unbonded pairs) store energy before the walls do any work.
+        if (integrator_.steps() == 1) initial_stored_energy_ = energy_.stored();
+
+        if (!breakage_.detected) {
+            max_force_ = std::max(max_force_, upper_force());
+            if (any_break) detect_breakage(time_before, work_before);
+        }
+        if (integrator_.time() + 0.5 * dt_ >= next_output_) {
+            record_sample();
+            next_output_ += params_.output_interval;
+        }
+    }
+
+    [[nodiscard]] bool finished() const noexcept {
+        const double d = displacement();
+        if (d >= params_.max_deformation * initial_height_) return true;
+        return params_.stop_after_break && breakage_.detected &&
+               d >= breakage_.displacement + params_.stop_margin * initial_height_;
+    }
+
+    // Runs to the end; `progress(*this)` is called after every recorded sample.
+    template <class Progress>
+    void run(Progress&& progress) {
+        std::size_t seen = samples_.size();
+        while (!finished()) {
+            step();
+            if (samples_.size() != seen) {
+                seen = samples_.size();
+                check_finite();
+                progress(*this);
+            }
+        }
+        if (samples_.back().time < integrator_.time()) record_sample();
+    }
+    void run() {
+        run([](const uniaxial_compression&) {});
+    }
+
+    // Fraction of the planned displacement done, [0, 1].
+    [[nodiscard]] double progress_fraction() const noexcept {
+        const double target = params_.stop_after_break && breakage_.detected
+                                  ? std::min(params_.max_deformation,
+                                             breakage_.displacement / initial_height_ + params_.stop_margin)
+                                  : params_.max_deformation;
+        return std::min(1.0, displacement() / (target * initial_height_));
+    }
+
+    [[nodiscard]] double displacement() const noexcept { return params_.wall_speed * integrator_.time(); }
+    [[nodiscard]] double upper_force() const noexcept { return -walls_[1].force().dot(walls_[1].normal()); }
+    [[nodiscard]] double lower_force() const noexcept { return -walls_[0].force().dot(walls_[0].normal()); }
+    [[nodiscard]] double wall_work() const noexcept { return walls_[0].work() + walls_[1].work(); }
+    [[nodiscard]] double kinetic_energy() const {
+        double e = 0.0;
+        const auto v = state_.velocities();
+        const auto w = state_.angular_velocities();
+        const auto im = state_.inverse_masses();
+        const auto ii = state_.inverse_inertias();
+        for (std::size_t i = 0; i < state_.size(); ++i)
+            e += 0.5 * (v[i].squaredNorm() / im[i] + w[i].squaredNorm() / ii[i]);
+        return e;
+    }
+    // Energy now (kinetic, stored, dissipated, released) minus what was there at the start and what the walls put in;
+    // energy_balance_error() divides it by the wall work.
+    [[nodiscard]] double energy_balance_residual() const {
+        return kinetic_energy() + energy_.stored() + bond_elastic_energy(state_.positions(), bonds_, bond_law_) +
+               energy_.dissipated() + bonds_.dissipated_energy() + bonds_.released_energy() - wall_work() -
+               initial_stored_energy_;
+    }
+    [[nodiscard]] double energy_balance_error() const {
+        const double w = wall_work();
+        return w > 0.0 ? std::abs(energy_balance_residual()) / w : 0.0;
+    }
+
+    [[nodiscard]] const std::vector<compression_sample>& samples() const noexcept { return samples_; }
+    [[nodiscard]] std::span<const bond_break> breaks() const noexcept { return bonds_.breaks(); }
+    [[nodiscard]] const primary_breakage& breakage() const noexcept { return breakage_; }
+    [[nodiscard]] double breakage_energy_per_mass() const noexcept { return breakage_.wall_work / mass_; }
+    [[nodiscard]] double deformation_at_break() const noexcept { return breakage_.displacement / initial_height_; }
+    [[nodiscard]] const particle_state<true>& state() const noexcept { return state_; }
+    [[nodiscard]] const bond_state& bonds() const noexcept { return bonds_; }
+    [[nodiscard]] std::span<const plane_wall> walls() const noexcept { return walls_; }
+    [[nodiscard]] double dt() const noexcept { return dt_; }
+    [[nodiscard]] double time() const noexcept { return integrator_.time(); }
+    [[nodiscard]] std::uint64_t steps() const noexcept { return integrator_.steps(); }
+    [[nodiscard]] double initial_height() const noexcept { return initial_height_; }
+    [[nodiscard]] double mass() const noexcept { return mass_; }
+    [[nodiscard]] double particle_volume() const noexcept { return particle_volume_; }
+    [[nodiscard]] std::size_t initial_bonds() const noexcept { return broken_flag_.size(); }
+    [[nodiscard]] std::size_t broken_bonds() const noexcept { return broken_count_; }
+    [[nodiscard]] const compression_params& params() const noexcept { return params_; }
+    [[nodiscard]] const contact_energy_totals& contact_energy() const noexcept { return energy_; }
+
+    // The whole state of the run as bytes (io/binary_archive.hpp). restore() on a run built from the same spheres,
+    // bonds and parameters continues exactly where this one was: the same samples, breaks and breakage, bit for bit.
+    [[nodiscard]] std::string checkpoint() const {
+        io::binary_writer a;
+        a(checkpoint_magic, static_cast<std::uint64_t>(state_.size()), static_cast<std::uint64_t>(broken_flag_.size()));
+        archive_state(a, *const_cast<uniaxial_compression*>(this));
+        return a.bytes();
+    }
+    void restore(std::string_view bytes) {
+        io::binary_reader a(bytes);
+        std::uint64_t magic = 0, particles = 0, bonds = 0;
+        a(magic, particles, bonds);
+        if (magic != checkpoint_magic || particles != state_.size() || bonds != broken_flag_.size())
+            throw error("checkpoint does not belong to this agglomerate and contact law");
+        archive_state(a, *this);
+        if (!a.at_end()) throw error("checkpoint has trailing data: written by another version");
+    }
+
+    // Fragments over the bonds intact now.
+    [[nodiscard]] fragment_set current_fragments() const {
+        return find_fragments(state_, intact_pairs());
+    }
+
+private:
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707231ULL ^ sizeof(history);
+
+    // Positions, velocities and spins (forces are recomputed by every step), the walls, the bonds, the contact
+    // histories of the touching pairs keyed by pair, the energy account and the record. The pair lists are rebuilt
+    // on restore: which non-touching pairs a list holds never changes a force, and only touching pairs hold history.
+    template <class Archive>
+    static void archive_state(Archive& a, uniaxial_compression& run) {
+        constexpr bool reading = std::is_same_v<Archive, io::binary_reader>;
+        std::vector<vec3> x(run.state_.positions().begin(), run.state_.positions().end());
+        std::vector<vec3> v(run.state_.velocities().begin(), run.state_.velocities().end());
+        std::vector<vec3> w(run.state_.angular_velocities().begin(), run.state_.angular_velocities().end());
+        double time = run.integrator_.time();
+        std::uint64_t steps = run.integrator_.steps();
+        a(x, v, w, time, steps, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_, run.energy_,
+          run.max_force_, run.next_output_, run.initial_stored_energy_, run.samples_, run.breakage_);
+        struct keyed {
+            std::uint32_t i, j;
+            history h;
+        };
+        std::vector<keyed> pair_histories, wall_histories;
+        if constexpr (!reading) {
+            for (std::size_t k = 0; k < run.pairs_.size(); ++k)
+                if (run.pairs_.in_contact(k))
+                    pair_histories.push_back({run.pairs_[k].i, run.pairs_[k].j, run.pairs_.history(k)});
+            for (std::size_t wall = 0; wall < run.wall_contacts_.wall_count(); ++wall) {
+                const auto particles = run.wall_contacts_.particles(wall);
+                for (std::size_t k = 0; k < particles.size(); ++k)
+                    wall_histories.push_back({static_cast<std::uint32_t>(wall), particles[k],
+                                              run.wall_contacts_.history(wall, k)});
+            }
+        }
+        if constexpr (!std::is_empty_v<history>) a(pair_histories, wall_histories);
+        if constexpr (reading) {
+            std::copy(x.begin(), x.end(), run.state_.positions().begin());
+            std::copy(v.begin(), v.end(), run.state_.velocities().begin());
+            std::copy(w.begin(), w.end(), run.state_.angular_velocities().begin());
+            run.integrator_.restore(time, steps);
+            run.pairs_.clear_exclusions();
+            if (run.params_.bonded_contacts == bonded_contact_model::excluded)
+                for (std::size_t k = 0; k < run.bonds_.size(); ++k)
+                    run.pairs_.exclude(static_cast<std::uint32_t>(run.bonds_.first(k)),
+                                       static_cast<std::uint32_t>(run.bonds_.second(k)));
+            run.pairs_.rebuild(run.state_.positions(), run.state_.radii());
+            run.wall_contacts_.rebuild(run.state_.positions(), run.state_.radii(), std::span<const plane_wall>(run.walls_));
+            if constexpr (!std::is_empty_v<history>) {
+                for (const keyed& e : pair_histories) {
+                    const std::size_t k = run.pairs_.find(e.i, e.j);
+                    if (k >= run.pairs_.size()) throw error("checkpoint: a contact is missing from the pair list");
+                    run.pairs_.history(k) = e.h;
+                    run.pairs_.set_in_contact(k, true);
+                }
+                for (const keyed& e : wall_histories) {
+                    const auto particles = run.wall_contacts_.particles(e.i);
+                    const auto it = std::lower_bound(particles.begin(), particles.end(), e.j);
+                    if (it != particles.end() && *it == e.j)
+                        run.wall_contacts_.history(e.i, static_cast<std::size_t>(it - particles.begin())) = e.h;
+                }
+            }
+        }
+    }
+
+    struct pair_ij {
+        std::size_t i, j;
+    };
+    [[nodiscard]] std::vector<pair_ij> intact_pairs() const {
+        std::vector<pair_ij> out(bonds_.size());
+        for (std::size_t k = 0; k < bonds_.size(); ++k) out[k] = {bonds_.first(k), bonds_.second(k)};
+        return out;
+    }
+
+    void detect_breakage(double time, double work) {
+        const fragment_set fragments = current_fragments();
+        const breakage_state s = evaluate_breakage(fragments, particle_volume_, params_.criterion);
+        if (!s.broken) return;
+        breakage_.detected = true;
+        breakage_.time = time;
+        breakage_.displacement = params_.wall_speed * time;
+        breakage_.max_force_before = max_force_;
+        breakage_.force_at_break = upper_force();
+        breakage_.wall_work = work;
+        breakage_.step = integrator_.steps();
+        breakage_.fragments = s;
+        breakage_.damage = compute_bond_damage(bond_radius_, bond_volume_, broken_flag_, params_.thick_bond_radius);
+    }
+
+    void record_sample() {
+        samples_.push_back({integrator_.time(), displacement(), upper_force(), lower_force(), wall_work(),
+                            kinetic_energy(), broken_count_});
+    }
+
+    void check_finite() const {
+        const auto x = state_.positions();
+        const auto v = state_.velocities();
+        for (std::size_t i = 0; i < state_.size(); ++i)
+            if (!x[i].allFinite() || !v[i].allFinite())
+                throw numerical_instability("uniaxial compression: particle " + std::to_string(i) +
+                                            " has a non-finite position or velocity at step " +
+                                            std::to_string(integrator_.steps()) +
+                                            "; the time step is too large for these materials: lower dt_fraction");
+    }
+
+    compression_params params_;
+    Law law_;
+    solid_bond bond_law_;
+    material_table materials_;
+    particle_state<true> state_;
+    std::vector<plane_wall> walls_;
+    pair_list<history> pairs_;
+    wall_contact_list<history> wall_contacts_;
+    bond_state bonds_;
+    std::vector<double> bond_radius_, bond_volume_;
+    std::vector<std::uint8_t> broken_flag_;
+    std::vector<vec3> rolling_torque_;  // per particle, this step's rolling-resistance torques
+    std::size_t broken_count_ = 0;
+    leapfrog integrator_{1.0};
+    double dt_ = 0.0;
+    contact_energy_totals energy_;
+    double particle_volume_ = 0.0, mass_ = 0.0, initial_height_ = 0.0;
+    double max_force_ = 0.0, next_output_ = 0.0, initial_stored_energy_ = 0.0;
+    std::vector<compression_sample> samples_;
+    primary_breakage breakage_;
+};
+
+}  // namespace agglo

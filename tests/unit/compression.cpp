@@ -1,0 +1,175 @@
+#include <catch2/catch.hpp>
+
+#include <agglo/experiments/uniaxial_compression.hpp>
+#include <agglo/fragments/breakage_measures.hpp>
+#include <agglo/microstructure/stochastic_agglomerate.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace {
+
+// A small agglomerate (r = 1.5 mm, about 70 particles) with bonds ten times weaker than the paper's and a wall 25
+// times faster, so that it breaks within a few ten thousand steps.
+const agglo::stochastic_agglomerate& small_agglomerate() {
+    static const agglo::stochastic_agglomerate agg = [] {
+        agglo::agglomerate_params p;
+        p.agglomerate_radius = 1.5e-3;
+        return agglo::generate_agglomerate(p, 3);
+    }();
+    return agg;
+}
+
+agglo::compression_params fast_params() {
+    agglo::compression_params c;
+    c.wall_speed = 0.5;
+    c.binder.tensile_strength = c.binder.shear_strength = 5e6;
+    c.stop_after_break = true;
+    c.output_interval = 1e-6;
+    c.max_deformation = 0.3;
+    return c;
+}
+
+template <class Law>
+agglo::uniaxial_compression<Law> compressed(const agglo::compression_params& c = fast_params()) {
+    agglo::uniaxial_compression<Law> run(small_agglomerate().spheres, small_agglomerate().bonds, c);
+    run.run();
+    return run;
+}
+
+struct pair_bond {
+    std::size_t i, j;
+};
+
+}  // namespace
+
+TEST_CASE("compression: the energy balance closes for every contact law") {
+    // What the walls put in must reappear as kinetic, elastic (contacts, bonds), dissipated and released energy.
+    // Dashpots and friction are booked with half-step velocities (first order in dt) and a bond acts on the step it
+    // breaks; at dt = 0.1 T_R these leave residuals of 2e-4 to 1e-3 of the work here. Hence 5e-3, which still fails
+    // when any one term is left out: the smallest, damping, is above 1e-2 of the work in this scene (checked).
+    const auto mindlin = compressed<agglo::hertz_mindlin>();
+    const auto musen = compressed<agglo::musen_hertz_mindlin>();
+    const auto rolling_c = compressed<agglo::hertz_mindlin_rolling_c>();
+    CHECK(mindlin.contact_energy().damping > 1e-2 * mindlin.wall_work());
+    CHECK(mindlin.energy_balance_error() < 5e-3);
+    CHECK(musen.energy_balance_error() < 5e-3);
+    CHECK(rolling_c.energy_balance_error() < 5e-3);
+    CHECK(musen.contact_energy().rolling > 0.0);
+}
+
+TEST_CASE("compression: wall work equals the integral of the recorded force over the displacement") {
+    // Samples every 1e-6 s (about 37 steps): the trapezoid rule's error on this curve is below 1e-3 of the work.
+    const auto run = compressed<agglo::musen_hertz_mindlin>();
+    std::vector<double> x, f;
+    for (const auto& s : run.samples()) {
+        x.push_back(s.displacement);
+        f.push_back(s.force);
+    }
+    CHECK(agglo::integrate_work(x, f) == Approx(run.wall_work()).epsilon(1e-3));
+}
+
+TEST_CASE("compression: the primary breakage is the first moment the criterion holds") {
+    const auto run = compressed<agglo::musen_hertz_mindlin>();
+    const auto& b = run.breakage();
+    REQUIRE(b.detected);
+    CHECK(b.fragments.broken);
+    CHECK(b.fragments.n_fragments >= 2);
+    CHECK(b.fragments.largest_fragment_volume_fraction < 0.9);
+    // Rebuild the fragments from the initial bonds and the break log, independently of the run's own state.
+    const auto& agg = small_agglomerate();
+    auto state_at = [&](bool include_break_time) {
+        std::vector<char> gone(agg.bonds.size(), 0);
+        for (const auto& br : run.breaks())
+            if (br.time < b.time || (include_break_time && br.time == b.time)) gone[br.bond] = 1;
+        std::vector<pair_bond> intact;
+        for (std::size_t k = 0; k < agg.bonds.size(); ++k)
+            if (!gone[k]) intact.push_back({agg.bonds[k].i, agg.bonds[k].j});
+        return agglo::evaluate_breakage(agglo::find_fragments(agg.spheres, intact), agg.spheres.total_volume());
+    };
+    CHECK(state_at(true).broken);
+    CHECK_FALSE(state_at(false).broken);
+    CHECK(state_at(true).largest_fragment_volume_fraction == Approx(b.fragments.largest_fragment_volume_fraction));
+    // The maximum force is tracked every step, so it is at least every sampled force up to the breakage.
+    double sampled_max = 0.0;
+    for (const auto& s : run.samples())
+        if (s.time <= b.time) sampled_max = std::max(sampled_max, s.force);
+    CHECK(b.max_force_before >= sampled_max);
+    CHECK(b.max_force_before < 1.2 * sampled_max);
+    CHECK(run.breakage_energy_per_mass() == Approx(b.wall_work / run.mass()));
+    CHECK(run.deformation_at_break() == Approx(b.displacement / run.initial_height()));
+    const auto broken_by_then = std::count_if(run.breaks().begin(), run.breaks().end(),
+                                              [&](const auto& br) { return br.time <= b.time; });
+    CHECK(b.damage.damage_ratio ==
+          Approx(static_cast<double>(broken_by_then) / static_cast<double>(agg.bonds.size())));
+}
+
+TEST_CASE("compression: stop after the breakage plus the margin, and the same seed gives the same curve") {
+    const auto a = compressed<agglo::musen_hertz_mindlin>();
+    const auto b = compressed<agglo::musen_hertz_mindlin>();
+    const double margin = fast_params().stop_margin * a.initial_height();
+    CHECK(a.displacement() >= a.breakage().displacement + margin);
+    CHECK(a.displacement() < a.breakage().displacement + margin + 2 * a.params().wall_speed * a.dt());
+    REQUIRE(a.samples().size() == b.samples().size());
+    for (std::size_t k = 0; k < a.samples().size(); ++k) {
+        REQUIRE(a.samples()[k].force == b.samples()[k].force);
+        REQUIRE(a.samples()[k].broken_bonds == b.samples()[k].broken_bonds);
+    }
+    CHECK(a.breakage().time == b.breakage().time);
+}
+
+TEST_CASE("compression: the walls start touching the agglomerate, and bad parameters are named") {
+    const auto& agg = small_agglomerate();
+    agglo::uniaxial_compression<> run(agg.spheres, agg.bonds, fast_params());
+    double lo = 1e9, hi = -1e9;
+    for (std::size_t i = 0; i < agg.spheres.size(); ++i) {
+        lo = std::min(lo, agg.spheres.centres[i].z() - agg.spheres.radii[i]);
+        hi = std::max(hi, agg.spheres.centres[i].z() + agg.spheres.radii[i]);
+    }
+    CHECK(run.walls()[0].point().z() == lo);
+    CHECK(run.walls()[1].point().z() == hi);
+    CHECK(run.initial_height() == Approx(hi - lo));
+    auto bad = [&](auto mutate) {
+        agglo::compression_params c = fast_params();
+        mutate(c);
+        return agglo::uniaxial_compression<>(agg.spheres, agg.bonds, c);
+    };
+    CHECK_THROWS_AS(bad([](auto& c) { c.wall_speed = -1; }), agglo::invalid_parameter);
+    CHECK_THROWS_AS(bad([](auto& c) { c.max_deformation = 1.5; }), agglo::invalid_parameter);
+    CHECK_THROWS_AS(bad([](auto& c) { c.dt_fraction = 0; }), agglo::invalid_parameter);
+    CHECK_THROWS_AS(bad([](auto& c) { c.particle_particle.restitution = 0; }), agglo::invalid_parameter);
+    CHECK_THROWS_AS(bad([](auto& c) { c.binder.poisson_ratio = 0.7; }), agglo::invalid_parameter);
+}
+
+TEST_CASE("compression: a run resumed from a checkpoint continues exactly as the uninterrupted one") {
+    const auto& agg = small_agglomerate();
+    const auto params = fast_params();
+    const auto whole = compressed<agglo::musen_hertz_mindlin>(params);
+    REQUIRE(whole.breakage().detected);
+
+    agglo::uniaxial_compression<> first(agg.spheres, agg.bonds, params);
+    while (first.steps() < whole.breakage().step / 2) first.step();
+    const std::string saved = first.checkpoint();
+    agglo::uniaxial_compression<> resumed(agg.spheres, agg.bonds, params);
+    resumed.restore(saved);
+    resumed.run();
+
+    REQUIRE(resumed.samples().size() == whole.samples().size());
+    for (std::size_t k = 0; k < whole.samples().size(); ++k) {
+        REQUIRE(resumed.samples()[k].force == whole.samples()[k].force);
+        REQUIRE(resumed.samples()[k].kinetic_energy == whole.samples()[k].kinetic_energy);
+    }
+    REQUIRE(resumed.breaks().size() == whole.breaks().size());
+    CHECK(resumed.breakage().time == whole.breakage().time);
+    CHECK(resumed.breakage().max_force_before == whole.breakage().max_force_before);
+    CHECK(resumed.energy_balance_error() == whole.energy_balance_error());
+
+    // A checkpoint of another agglomerate, or a damaged one, is refused with a message.
+    agglo::agglomerate_params other;
+    other.agglomerate_radius = 1.2e-3;
+    const auto small = agglo::generate_agglomerate(other, 9);
+    agglo::uniaxial_compression<> stranger(small.spheres, small.bonds, params);
+    CHECK_THROWS_AS(stranger.restore(saved), agglo::error);
+    agglo::uniaxial_compression<> truncated(agg.spheres, agg.bonds, params);
+    CHECK_THROWS_AS(truncated.restore(std::string_view(saved).substr(0, saved.size() / 2)), agglo::error);
+}
