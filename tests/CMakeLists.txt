@@ -86,3 +86,18 @@ if(AGGLO_BUILD_EXAMPLES)
     FILES verification.json)
   agglo_example_test(verify-unknown-flag agglo-verify ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
 endif()
+
+# Misuse must fail to compile with a readable message (tests/compile_fail/*.cpp name the message they expect).
+get_target_property(eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+get_target_property(nanoflann_includes nanoflann::nanoflann INTERFACE_INCLUDE_DIRECTORIES)
+set(compile_fail_includes "")
+foreach(dir ${PROJECT_SOURCE_DIR}/include ${eigen_includes} ${nanoflann_includes})
+  string(APPEND compile_fail_includes " -I${dir}")
+endforeach()
+file(GLOB agglo_compile_fail CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp")
+foreach(source IN LISTS agglo_compile_fail)
+  get_filename_component(name "${source}" NAME_WE)
+  add_test(NAME "compile fail: ${name}"
+    COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DSOURCE=${source} "-DINCLUDES=${compile_fail_includes}"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/run_compile_fail.cmake)
+endforeach()
