@@ -8,8 +8,12 @@
 // of the sorted order: the half stencil is swept as 5 contiguous ranges per cell (the cell itself, its +x neighbour
 // and 4 rows of 3 cells) rather than 14 separate cells, which matters when cells hold about one point each.
 //
-// Points outside the grid box are clamped into the boundary cells, so none is ever lost (they only cost extra
-// pair tests). The box grows with the points it is built for; the cell count is capped (max_cells) by enlarging h.
+// Points outside the grid box are clamped into the boundary cells, so none is ever lost (clamping moves two points
+// no further apart, so every pair closer than h still meets in neighbouring cells; outliers only cost extra pair
+// tests). The box covers the points it is built for, except that when a few far-flung points (a particle escaping
+// the scene) would need more than cell_budget(N) cells, it covers the central 99 % of each coordinate instead and the
+// outliers go to the boundary cells: a rebuild stays O(N) however far a particle flies. Beyond that the cell count is
+// capped (max_cells) by enlarging h.
 #pragma once
 
 #include <algorithm>
@@ -47,11 +51,20 @@ public:
                 finite = finite && p.allFinite();
             }
         }
-        const vec3 extent = hi - lo_;
+        vec3 extent = hi - lo_;
         if (!finite || !extent.allFinite())
             throw numerical_instability("cell_list: non-finite particle position, or positions too far apart");
-        // Count cells in double first: a tiny cell size over a wide box must enlarge h, not overflow an integer.
         h_ = cell_size;
+        auto cells_for = [&](const vec3& e) {
+            double c = 1.0;
+            for (int d = 0; d < 3; ++d) c *= std::floor(e[d] / h_) + 1.0;
+            return c;
+        };
+        if (cells_for(hi - lo_) > cell_budget(n)) {
+            robust_box(points, hi);
+            extent = hi - lo_;
+        }
+        // Count cells in double first: a tiny cell size over a wide box must enlarge h, not overflow an integer.
         std::array<double, 3> cells_along{};
         for (;;) {
             for (int d = 0; d < 3; ++d) cells_along[d] = std::floor(extent[d] / h_) + 1.0;
@@ -106,7 +119,27 @@ public:
     // Point indices sorted by cell: iterating particles in this order keeps neighbours close in memory.
     [[nodiscard]] std::span<const std::uint32_t> cell_order() const noexcept { return order_; }
 
+    // Cells a build may use before outliers are clamped into the boundary: a few per point, never fewer than 4096.
+    [[nodiscard]] static double cell_budget(std::size_t n) noexcept { return std::max(4096.0, 27.0 * static_cast<double>(n)); }
+
 private:
+    // The box of the central 99 % of each coordinate (at least the extreme point on each side left out), widened by
+    // one cell, clipped to the full box.
+    void robust_box(std::span<const vec3> points, vec3& hi) {
+        const std::size_t n = points.size();
+        std::vector<double> coordinate(n);
+        const std::size_t cut = n > 2 ? std::max<std::size_t>(1, n / 200) : 0;
+        for (int d = 0; d < 3; ++d) {
+            for (std::size_t i = 0; i < n; ++i) coordinate[i] = points[i][d];
+            std::nth_element(coordinate.begin(), coordinate.begin() + static_cast<std::ptrdiff_t>(cut), coordinate.end());
+            const double q_lo = coordinate[cut];
+            std::nth_element(coordinate.begin(), coordinate.begin() + static_cast<std::ptrdiff_t>(n - 1 - cut),
+                             coordinate.end());
+            const double q_hi = coordinate[n - 1 - cut];
+            lo_[d] = std::max(lo_[d], q_lo - h_);
+            hi[d] = std::min(hi[d], q_hi + h_);
+        }
+    }
     template <class Name, class Visit>
     void sweep_pairs(Name&& name, Visit& visit) const {
         // The rows (dy, dz) of the half stencil besides the cell's own row.
