@@ -27,7 +27,7 @@ struct options {
     std::uint64_t seed = 1;
     fs::path in, out = "agglo-compress-out";
     std::string rolling = "constant";
-    std::string bonded_contacts = "parallel";
+    std::string bonded_contacts = "excluded";
     double snapshot_interval = 4e-3;  // s; 0 writes none
     double checkpoint_interval = 60;  // s of wall time between checkpoints; 0 writes none
     bool resume = false;
@@ -109,6 +109,7 @@ void write_results(const Run& run, const options& o, double runtime_s) {
         .add("particle_steps_per_s", static_cast<double>(run.state().size()) * static_cast<double>(run.steps()) / runtime_s)
         .add("energy_balance_error", run.energy_balance_error())
         .add("wall_work_J", run.wall_work())
+        .add("contact_activation_energy_J", run.contact_activation_energy())
         .add("contact_law", o.rolling == "constant" ? "hertz-mindlin, constant rolling torque (MUSEN)"
                             : o.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
                                                             : "hertz-mindlin, no rolling resistance")
@@ -247,8 +248,9 @@ int main(int argc, char** argv) {
     cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
     cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
     cli.choice("--rolling", {"constant", "spring-dashpot", "none"}, "rolling resistance model", &o.rolling);
-    cli.choice("--bonded-contacts", {"parallel", "excluded"},
-               "contact between bonded particles: in parallel with the bond, or none until it breaks", &o.bonded_contacts);
+    cli.choice("--bonded-contacts", {"excluded", "parallel"},
+               "contact between bonded particles: none until the bond breaks (MUSEN), or in parallel with it",
+               &o.bonded_contacts);
     cli.option("--particle-youngs-modulus", "PA", "Young's modulus of the particles", &c.particle.youngs_modulus);
     cli.option("--particle-poisson", "NU", "Poisson ratio of the particles", &c.particle.poisson_ratio);
     cli.option("--particle-density", "KG_M3", "density of the particles", &c.particle.density);

@@ -101,3 +101,4 @@ foreach(source IN LISTS agglo_compile_fail)
     COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DSOURCE=${source} "-DINCLUDES=${compile_fail_includes}"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/run_compile_fail.cmake)
 endforeach()
+include(${CMAKE_CURRENT_SOURCE_DIR}/study.cmake)

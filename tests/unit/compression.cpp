@@ -10,7 +10,8 @@
 namespace {
 
 // A small agglomerate (r = 1.5 mm, about 70 particles) with bonds ten times weaker than the paper's and a wall 25
-// times faster, so that it breaks within a few ten thousand steps.
+// times faster, so that it breaks within a few ten thousand steps. Contacts act in parallel with the bonds: with
+// contacts excluded across bonds (the default, MUSEN's model) such a fast, weak run bursts into debris.
 const agglo::stochastic_agglomerate& small_agglomerate() {
     static const agglo::stochastic_agglomerate agg = [] {
         agglo::agglomerate_params p;
@@ -27,6 +28,7 @@ agglo::compression_params fast_params() {
     c.stop_after_break = true;
     c.output_interval = 1e-6;
     c.max_deformation = 0.3;
+    c.bonded_contacts = agglo::bonded_contact_model::parallel;
     return c;
 }
 
@@ -48,14 +50,30 @@ TEST_CASE("compression: the energy balance closes for every contact law") {
     // Dashpots and friction are booked with half-step velocities (first order in dt) and a bond acts on the step it
     // breaks; at dt = 0.1 T_R these leave residuals of 2e-4 to 1e-3 of the work here. Hence 5e-3, which still fails
     // when any one term is left out: the smallest, damping, is above 1e-2 of the work in this scene (checked).
-    const auto mindlin = compressed<agglo::hertz_mindlin>();
-    const auto musen = compressed<agglo::musen_hertz_mindlin>();
-    const auto rolling_c = compressed<agglo::hertz_mindlin_rolling_c>();
+    const auto params = fast_params();
+    const auto mindlin = compressed<agglo::hertz_mindlin>(params);
+    const auto musen = compressed<agglo::musen_hertz_mindlin>(params);
+    const auto rolling_c = compressed<agglo::hertz_mindlin_rolling_c>(params);
     CHECK(mindlin.contact_energy().damping > 1e-2 * mindlin.wall_work());
     CHECK(mindlin.energy_balance_error() < 5e-3);
     CHECK(musen.energy_balance_error() < 5e-3);
     CHECK(rolling_c.energy_balance_error() < 5e-3);
     CHECK(musen.contact_energy().rolling > 0.0);
+    CHECK(musen.contact_activation_energy() == 0.0);
+}
+
+TEST_CASE("compression: with contacts excluded across bonds, the energy of contacts switched on by breaks is booked") {
+    // MUSEN's model: bonded spheres pass into each other, and a bond breaking there starts a Hertz contact at that
+    // overlap. The run books that energy; with it the balance closes as above (measured 1.8e-3 at 0.1 m/s; at
+    // 0.5 m/s the bursts it causes are violent enough that the half-step bookings drift by tens of per cent, which is
+    // why this test uses the slower wall).
+    auto params = fast_params();
+    params.wall_speed = 0.1;
+    params.bonded_contacts = agglo::compression_params{}.bonded_contacts;
+    const auto run = compressed<agglo::musen_hertz_mindlin>(params);
+    CHECK(run.params().bonded_contacts == agglo::bonded_contact_model::excluded);
+    CHECK(run.contact_activation_energy() > 0.0);
+    CHECK(run.energy_balance_error() < 5e-3);
 }
 
 TEST_CASE("compression: wall work equals the integral of the recorded force over the displacement") {

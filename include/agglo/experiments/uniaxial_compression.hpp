@@ -14,8 +14,9 @@
 // force up to it is tracked every step (not only at output times), and the breakage energy is the wall work up to
 // that moment.
 //
-// Energy: wall work = kinetic + elastic (contacts and bonds) + dissipated (contact damping, friction, rolling, bond
-// damping) + the elastic energy released by broken bonds; energy_balance_error() is the relative residual.
+// Energy: wall work (+ the energy of contacts switched on at an overlap, see bonded_contact_model) = kinetic +
+// elastic (contacts and bonds) + dissipated (contact damping, friction, rolling, bond damping) + the elastic energy
+// released by broken bonds; energy_balance_error() is the relative residual.
 //
 // Cost per step: O(N) integration and list checks, O(contacts) and O(bonds) forces; O(N + bonds) per step with breaks.
 #pragma once
@@ -51,13 +52,13 @@
 
 namespace agglo {
 
-// Contact between two particles joined by an intact bond. `parallel`: wherever their surfaces touch, the contact
-// law acts in parallel with the bond, as in Potyondy & Cundall's bonded-particle model (the binder bridge does not
-// let the glass spheres pass through each other). `excluded`: no contact while the bond holds, contact resumes when
-// it breaks (physics.md section 4). Under compression bonded spheres then interpenetrate by up to about 10 % of their
-// radius, and a bond that breaks there switches on a Hertz contact at that overlap: the stored energy appears from
-// nothing and the agglomerate bursts (docs/design.md).
-enum class bonded_contact_model { parallel, excluded };
+// Contact between two particles joined by an intact bond. `excluded` (the paper's software, MUSEN): no contact
+// while the bond holds; contact resumes when it breaks. Under compression bonded spheres then pass into each other,
+// and a bond that breaks there switches on a Hertz contact at that overlap, whose elastic energy appears from
+// nothing: the run books it as contact activation energy, so that the energy balance still closes and the artefact
+// is visible. `parallel`: wherever their surfaces touch, the contact law acts in parallel with the bond, as in
+// Potyondy & Cundall's bonded-particle model, and no energy appears (docs/design.md).
+enum class bonded_contact_model { excluded, parallel };
 
 // Defaults: the paper's Tables 1 and 3 and section 2.2; restitution and binder Poisson ratio are not in the paper
 // (physics.md section 1).
@@ -76,7 +77,7 @@ struct compression_params {
     double skin_fraction = 0.4;        // Verlet skin / smallest particle radius, > 0
     double thick_bond_radius = 0.15e-3;  // m: bonds thicker than this count as thick (k_b (r1 + r2) / 2 in the paper)
     breakage_criterion criterion{};
-    bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
+    bonded_contact_model bonded_contacts = bonded_contact_model::excluded;
 
     void validate() const {
         agglo::validate(particle);
@@ -195,6 +196,7 @@ public:
         }
         energy_.add_step(step_energy);
         for (plane_wall& w : walls_) w.advance(dt_);
+        if (any_break && params_.bonded_contacts == bonded_contact_model::excluded) book_contact_activation();
         // Overlaps left by the packing (unbonded pairs) store energy before the walls do any work.
         if (integrator_.steps() == 1) initial_stored_energy_ = energy_.stored();
 
@@ -261,8 +263,10 @@ public:
     [[nodiscard]] double energy_balance_residual() const {
         return kinetic_energy() + energy_.stored() + bond_elastic_energy(state_.positions(), bonds_, bond_law_) +
                energy_.dissipated() + bonds_.dissipated_energy() + bonds_.released_energy() - wall_work() -
-               initial_stored_energy_;
+               initial_stored_energy_ - activation_energy_;
     }
+    // Elastic energy of contacts switched on by bond breaks at an existing overlap (bonded_contact_model::excluded).
+    [[nodiscard]] double contact_activation_energy() const noexcept { return activation_energy_; }
     [[nodiscard]] double energy_balance_error() const {
         const double w = wall_work();
         return w > 0.0 ? std::abs(energy_balance_residual()) / w : 0.0;
@@ -325,7 +329,8 @@ private:
         double time = run.integrator_.time();
         std::uint64_t steps = run.integrator_.steps();
         a(x, v, w, time, steps, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_, run.energy_,
-          run.max_force_, run.next_output_, run.initial_stored_energy_, run.samples_, run.breakage_);
+          run.max_force_, run.next_output_, run.initial_stored_energy_, run.activation_energy_, run.breaks_booked_,
+          run.samples_, run.breakage_);
         struct keyed {
             std::uint32_t i, j;
             history h;
@@ -381,6 +386,22 @@ private:
         return out;
     }
 
+    // A pair whose bond broke in this step is evaluated as a contact from the next step on, at the positions the
+    // integrator has just produced: its Hertz energy there, 8/15 E* sqrt(R*) delta^(5/2), is what appears.
+    void book_contact_activation() {
+        const auto x = state_.positions();
+        const auto r = state_.radii();
+        const double e_star = materials_(0, 0).effective_youngs_modulus;
+        for (const bond_break& b : bonds_.breaks().subspan(breaks_booked_)) {
+            const double overlap = r[b.i] + r[b.j] - (x[b.i] - x[b.j]).norm();
+            if (overlap > 0.0) {
+                const double r_eff = r[b.i] * r[b.j] / (r[b.i] + r[b.j]);
+                activation_energy_ += 8.0 / 15.0 * e_star * std::sqrt(r_eff) * overlap * overlap * std::sqrt(overlap);
+            }
+        }
+        breaks_booked_ = bonds_.breaks().size();
+    }
+
     void detect_breakage(double time, double work) {
         const fragment_set fragments = current_fragments();
         const breakage_state s = evaluate_breakage(fragments, particle_volume_, params_.criterion);
@@ -429,7 +450,8 @@ private:
     double dt_ = 0.0;
     contact_energy_totals energy_;
     double particle_volume_ = 0.0, mass_ = 0.0, initial_height_ = 0.0;
-    double max_force_ = 0.0, next_output_ = 0.0, initial_stored_energy_ = 0.0;
+    double max_force_ = 0.0, next_output_ = 0.0, initial_stored_energy_ = 0.0, activation_energy_ = 0.0;
+    std::size_t breaks_booked_ = 0;
     std::vector<compression_sample> samples_;
     primary_breakage breakage_;
 };

@@ -1,0 +1,126 @@
+// Everything that defines a study's results: the number of agglomerates, the master seed, the microstructure model
+// (paper Table 2), the compression (Tables 1 and 3, section 2.2) and the contact law; and their manifest, the text
+// that every output folder and checkpoint carries so that a resume or a merge cannot mix two different studies.
+// quick_settings() is the preset that finishes a few agglomerates in minutes on a small machine.
+// Cost: O(1).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "agglo/core/error.hpp"
+#include "agglo/experiments/uniaxial_compression.hpp"
+#include "agglo/io/json.hpp"
+#include "agglo/microstructure/stochastic_agglomerate.hpp"
+
+namespace agglo::study {
+
+// Files of one study met where another study's are expected (another manifest, a foreign checkpoint).
+class study_mismatch : public error {
+public:
+    using error::error;
+};
+
+// The rolling resistance of the contact law, as agglo-compress --rolling names it.
+enum class rolling_model { constant, spring_dashpot, none };
+
+[[nodiscard]] inline std::string rolling_model_name(rolling_model m) {
+    return m == rolling_model::constant ? "constant" : m == rolling_model::spring_dashpot ? "spring-dashpot" : "none";
+}
+
+struct study_settings {
+    std::uint64_t count = 300;               // agglomerates, as in the paper (section 2.1.4), >= 1
+    std::uint64_t master_seed = 1;           // every agglomerate's seeds derive from it (study_plan.hpp)
+    agglomerate_params microstructure{};     // its mixing_ratio is replaced by each agglomerate's a_i
+    compression_params compression{};
+    rolling_model rolling = rolling_model::constant;
+
+    void validate() const {
+        if (count < 1) throw invalid_parameter("count", static_cast<double>(count), "[1, inf)");
+        agglomerate_params p = microstructure;
+        p.mixing_ratio = 0.5;
+        p.validate();
+        compression.validate();
+    }
+};
+
+// The settings as a JSON object, every value exact (17 digits; 64-bit integers as decimal strings, since JSON
+// numbers are read back as doubles). Equal manifests mean equal results.
+[[nodiscard]] inline std::string settings_manifest(const study_settings& s) {
+    const auto& m = s.microstructure;
+    const auto& c = s.compression;
+    io::json_object j;
+    j.add("format", "agglo-study 1")
+        .add("count", fmt::format("{}", s.count))
+        .add("master_seed", fmt::format("{}", s.master_seed))
+        .add("agglomerate_radius_m", m.agglomerate_radius)
+        .add("large_radius_m", m.large_radius)
+        .add("small_radius_m", m.small_radius)
+        .add("packing_density", m.packing_density)
+        .add("binder_ratio", m.binder_ratio)
+        .add("bond_radius_factor", m.bond_radius_factor)
+        .add("overlap_tolerance", m.packing.overlap_tolerance)
+        .add("max_iterations", fmt::format("{}", m.packing.max_iterations))
+        .add("relaxation", m.packing.relaxation)
+        .add("packing_skin", m.packing.skin)
+        .add("particle_youngs_modulus_Pa", c.particle.youngs_modulus)
+        .add("particle_poisson_ratio", c.particle.poisson_ratio)
+        .add("particle_density_kg_m3", c.particle.density)
+        .add("wall_youngs_modulus_Pa", c.wall.youngs_modulus)
+        .add("wall_poisson_ratio", c.wall.poisson_ratio)
+        .add("wall_density_kg_m3", c.wall.density)
+        .add("particle_friction", c.particle_particle.friction)
+        .add("particle_rolling_friction", c.particle_particle.rolling_friction)
+        .add("particle_restitution", c.particle_particle.restitution)
+        .add("wall_friction", c.particle_wall.friction)
+        .add("wall_rolling_friction", c.particle_wall.rolling_friction)
+        .add("wall_restitution", c.particle_wall.restitution)
+        .add("binder_youngs_modulus_Pa", c.binder.youngs_modulus)
+        .add("binder_poisson_ratio", c.binder.poisson_ratio)
+        .add("tensile_strength_Pa", c.binder.tensile_strength)
+        .add("shear_strength_Pa", c.binder.shear_strength)
+        .add("bond_damping_time_s", c.binder.damping_time)
+        .add("wall_speed_m_per_s", c.wall_speed)
+        .add("max_deformation", c.max_deformation)
+        .add("dt_fraction", c.dt_fraction)
+        .add("output_interval_s", c.output_interval)
+        .add("stop_after_break", c.stop_after_break)
+        .add("stop_margin", c.stop_margin)
+        .add("skin_fraction", c.skin_fraction)
+        .add("thick_bond_radius_m", c.thick_bond_radius)
+        .add("largest_fraction", c.criterion.largest_fraction)
+        .add("debris_particles", fmt::format("{}", c.criterion.min_fragment_particles))
+        .add("bonded_contacts", c.bonded_contacts == bonded_contact_model::parallel ? "parallel" : "excluded")
+        .add("rolling", rolling_model_name(s.rolling));
+    return j.str() + "\n";
+}
+
+// What --quick changes, and to what, so that the program can say so.
+struct quick_change {
+    std::string option, value, reason;
+};
+
+// A study that finishes in minutes on two cores: few and smaller agglomerates (r = 3 mm: about 950 particles at
+// a = 0 instead of 2300), a wall 25 times faster, a time step of 0.2 Rayleigh times, and the run stopped shortly
+// after the primary breakage. The paper's materials, bonds and breakage criterion are kept. (At r = 2 mm and
+// 0.3 Rayleigh times it takes 15 s, but only 3 of 8 agglomerates break by 35 % and the energy balance is off by
+// up to 30 %.)
+[[nodiscard]] inline std::vector<quick_change> apply_quick(study_settings& s) {
+    s.count = 8;
+    s.microstructure.agglomerate_radius = 3e-3;
+    s.compression.wall_speed = 0.5;
+    s.compression.dt_fraction = 0.2;
+    s.compression.output_interval = 2e-5;
+    s.compression.stop_after_break = true;
+    return {{"--count", "8", "a few agglomerates"},
+            {"--agglomerate-radius", "0.003", "about 2.4x fewer particles than the paper's 4 mm"},
+            {"--wall-speed", "0.5", "25x the paper's 0.02 m/s: 25x fewer steps"},
+            {"--dt-fraction", "0.2", "2x the paper's 0.1 Rayleigh times"},
+            {"--output-interval", "2e-05", "about as many force samples per mm as the paper at its speed"},
+            {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
+}
+
+}  // namespace agglo::study

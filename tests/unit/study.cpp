@@ -1,0 +1,288 @@
+#include <catch2/catch.hpp>
+
+#include <agglo/study/study_outputs.hpp>
+#include <agglo/study/study_plan.hpp>
+#include <agglo/study/study_runner.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using namespace agglo::study;
+
+namespace {
+
+// Six tiny agglomerates (r = 1.5 mm, 15 to 120 particles) with bonds ten times weaker than the paper's, a wall 25
+// times faster and a coarse time step, stopped after the breakage: the whole study runs in about a second.
+study_settings tiny_settings() {
+    study_settings s;
+    s.count = 6;
+    s.master_seed = 42;
+    s.microstructure.agglomerate_radius = 1.5e-3;
+    s.compression.wall_speed = 0.5;
+    s.compression.binder.tensile_strength = s.compression.binder.shear_strength = 5e6;
+    s.compression.stop_after_break = true;
+    s.compression.max_deformation = 0.3;
+    s.compression.dt_fraction = 0.3;
+    s.compression.output_interval = 1e-5;
+    return s;
+}
+
+// Every folder of this program lies under one temporary root, removed when the program ends.
+const fs::path& test_root() {
+    static const struct root {
+        fs::path path = fs::temp_directory_path() / ("agglo_test_study_" + std::to_string(::getpid()));
+        ~root() {
+            std::error_code ignored;
+            fs::remove_all(path, ignored);
+        }
+    } r;
+    return r.path;
+}
+
+fs::path fresh_folder(const std::string& name) {
+    const fs::path p = test_root() / name;
+    fs::remove_all(p);
+    return p;
+}
+
+collected_study run_into(const fs::path& out, const study_settings& s, unsigned workers, std::uint64_t shard = 0,
+                         std::uint64_t shards = 1) {
+    run_options o;
+    o.out = out;
+    o.workers = workers;
+    o.shard = shard;
+    o.shards = shards;
+    const run_summary summary = run_study(s, o);
+    REQUIRE_FALSE(summary.interrupted);
+    const fs::path folders[] = {out};
+    return collect_study(folders);
+}
+
+// One uninterrupted run with one worker: the reference every other way of running must reproduce.
+const collected_study& reference() {
+    static const collected_study study = run_into(fresh_folder("reference"), tiny_settings(), 1);
+    return study;
+}
+
+// Equal in everything but the wall times, bit for bit (NaN where both have no value), and equal curve files.
+void require_same_results(const collected_study& a, const collected_study& b) {
+    REQUIRE(a.manifest == b.manifest);
+    REQUIRE(a.records.size() == b.records.size());
+    for (std::size_t r = 0; r < a.records.size(); ++r) {
+        const study_record &x = a.records[r], &y = b.records[r];
+        REQUIRE(x.index == y.index);
+        REQUIRE(x.seed == y.seed);
+        REQUIRE(x.mixing_ratio == y.mixing_ratio);
+        REQUIRE(x.error == y.error);
+        for (std::size_t k = 0; k < x.values.size(); ++k) {
+            if (is_timing_column(record_columns()[k])) continue;
+            INFO("agglomerate " << x.index << ", column " << record_columns()[k]);
+            REQUIRE((x.values[k] == y.values[k] || (std::isnan(x.values[k]) && std::isnan(y.values[k]))));
+        }
+        REQUIRE(agglo::io::read_file(agglomerate_path(a.folders[r], x.index, "curve.csv")) ==
+                agglo::io::read_file(agglomerate_path(b.folders[r], y.index, "curve.csv")));
+    }
+}
+
+}  // namespace
+
+TEST_CASE("study: each agglomerate's seed and mixing ratio depend on the master seed and its index alone") {
+    std::set<std::uint64_t> seeds;
+    double sum = 0.0;
+    constexpr int n = 4000;
+    for (std::uint64_t i = 0; i < n; ++i) {
+        const study_sample s = plan_sample(7, i);
+        CHECK(s.index == i);
+        CHECK(s.seed == agglo::derive_seed(7, i));
+        REQUIRE(s.mixing_ratio >= 0.0);
+        REQUIRE(s.mixing_ratio < 1.0);
+        const study_sample again = plan_sample(7, i);
+        REQUIRE(again.seed == s.seed);
+        REQUIRE(again.mixing_ratio == s.mixing_ratio);
+        seeds.insert(s.seed);
+        sum += s.mixing_ratio;
+    }
+    CHECK(seeds.size() == n);
+    // a ~ U(0, 1): the mean of 4000 has SD 1 / sqrt(12 * 4000) = 0.0046; 0.02 is over 4 SD.
+    CHECK(sum / n == Approx(0.5).margin(0.02));
+    CHECK(plan_sample(8, 3).seed != plan_sample(7, 3).seed);
+    CHECK(plan_sample(8, 3).mixing_ratio != plan_sample(7, 3).mixing_ratio);
+}
+
+TEST_CASE("study: shards deal the indices round robin, every index to exactly one shard") {
+    std::vector<int> seen(23, 0);
+    for (std::uint64_t k = 0; k < 4; ++k) {
+        const auto part = shard_indices(23, k, 4);
+        for (std::size_t j = 0; j < part.size(); ++j) {
+            CHECK(part[j] == k + 4 * j);
+            ++seen[part[j]];
+        }
+    }
+    for (const int s : seen) CHECK(s == 1);
+    CHECK(shard_indices(3, 0, 1) == std::vector<std::uint64_t>{0, 1, 2});
+    CHECK_THROWS_AS(shard_indices(10, 4, 4), agglo::invalid_parameter);
+    CHECK_THROWS_AS(shard_indices(10, 0, 0), agglo::invalid_parameter);
+}
+
+TEST_CASE("study: a record survives its file exactly, 64-bit seed and missing values included") {
+    study_record r;
+    r.index = 12;
+    r.seed = std::numeric_limits<std::uint64_t>::max();
+    r.mixing_ratio = 0.1 + 1e-17;
+    r.error = "a \"quoted\" reason";
+    for (std::size_t k = 0; k < r.values.size(); ++k) r.values[k] = k % 3 == 0 ? std::nan("") : std::sqrt(static_cast<double>(k) + 0.5);
+    const study_record back = parse_record(record_json(r), "test");
+    CHECK(back.index == r.index);
+    CHECK(back.seed == r.seed);
+    CHECK(back.mixing_ratio == r.mixing_ratio);
+    CHECK(back.error == r.error);
+    for (std::size_t k = 0; k < r.values.size(); ++k) {
+        if (k % 3 == 0) CHECK(std::isnan(back.values[k]));
+        else CHECK(back.values[k] == r.values[k]);
+    }
+}
+
+TEST_CASE("study: the results do not depend on the number of worker threads") {
+    const collected_study& one = reference();
+    REQUIRE(one.records.size() == 6);
+    REQUIRE(one.missing.empty());
+    std::size_t broken = 0;
+    for (const auto& r : one.records) {
+        CHECK_FALSE(r.failed());
+        CHECK(r.seed == agglo::derive_seed(42, r.index));
+        CHECK(r.mixing_ratio == plan_sample(42, r.index).mixing_ratio);
+        broken += r["breakage_detected"] == 1.0;
+    }
+    CHECK(broken >= 2);  // the figures and the report have breakage measures to show
+    require_same_results(one, run_into(fresh_folder("three_workers"), tiny_settings(), 3));
+}
+
+TEST_CASE("study: shards merged equal one run, and folders of different studies do not merge") {
+    std::vector<fs::path> folders;
+    for (std::uint64_t k = 0; k < 3; ++k) {
+        folders.push_back(fresh_folder("shard_" + std::to_string(k)));
+        const collected_study part = run_into(folders.back(), tiny_settings(), 2, k, 3);
+        CHECK(part.records.size() == 2);
+        CHECK(part.missing.size() == 4);
+    }
+    const collected_study merged = collect_study(folders);
+    CHECK(merged.missing.empty());
+    require_same_results(reference(), merged);
+
+    const fs::path out = fresh_folder("merged");
+    write_study_outputs(merged, out);
+    const agglo::io::csv_table table = agglo::io::csv_table::load(out / "results.csv");
+    CHECK(table.rows() == 6);
+    CHECK(table.column("index") == std::vector<double>{0, 1, 2, 3, 4, 5});
+
+    // The same shard twice is harmless; another master seed is another study.
+    folders.push_back(folders[0]);
+    CHECK(collect_study(folders).records.size() == 6);
+    study_settings other = tiny_settings();
+    other.master_seed = 43;
+    other.count = 1;
+    folders.push_back(fresh_folder("other_study"));
+    run_into(folders.back(), other, 1);
+    CHECK_THROWS_AS(collect_study(folders), study_mismatch);
+}
+
+TEST_CASE("study: killed and started again, it loses nothing and recomputes nothing finished") {
+    const fs::path out = fresh_folder("interrupted");
+    // The stop is polled after every force sample of every compression: the reference's count of them tells
+    // where half the work is done.
+    double samples = 0.0;
+    for (const auto& r : reference().records) samples += r["simulated_time_s"] / tiny_settings().compression.output_interval;
+    const int half = static_cast<int>(samples / 2), sixth = static_cast<int>(samples / 6);
+    std::atomic<int> polls{0};
+    run_options o;
+    o.out = out;
+    o.workers = 2;
+    o.checkpoint_interval_s = 1e9;  // only the stop writes a checkpoint: a kill after it, as after a periodic one
+    // Stop after some compressions' samples: a few agglomerates finish, the running ones are cut mid-compression.
+    o.stop_requested = [&] { return ++polls > half; };
+    const run_summary first = run_study(tiny_settings(), o);
+    REQUIRE(first.interrupted);
+    REQUIRE(first.computed >= 1);
+    std::size_t checkpoints = 0;
+    for (const auto& e : fs::directory_iterator(out / "agglomerates")) checkpoints += e.path().extension() == ".checkpoint";
+    REQUIRE(checkpoints >= 1);
+
+    // A second interruption, of the resumed compressions this time.
+    polls = 0;
+    o.stop_requested = [&] { return ++polls > sixth; };
+    const run_summary second = run_study(tiny_settings(), o);
+    CHECK(second.finished_before == first.computed);
+    CHECK(second.resumed >= 1);
+
+    // A kill in the middle of writing a file leaves its temporary, which nothing reads.
+    agglo::io::write_file_atomically(out / "agglomerates" / "agglomerate_000005.json.tmp.1", "{ trunc");
+
+    o.stop_requested = {};
+    const run_summary last = run_study(tiny_settings(), o);
+    CHECK_FALSE(last.interrupted);
+    CHECK(last.finished_before == second.finished_before + second.computed);
+    CHECK(last.computed == 6 - last.finished_before);
+    const fs::path folders[] = {out};
+    require_same_results(reference(), collect_study(folders));
+    for (const auto& e : fs::directory_iterator(out / "agglomerates")) CHECK(e.path().extension() != ".checkpoint");
+
+    // Started once more, there is nothing left to do.
+    const run_summary again = run_study(tiny_settings(), o);
+    CHECK(again.computed == 0);
+    CHECK(again.finished_before == 6);
+}
+
+TEST_CASE("study: a folder holding another study is refused") {
+    const fs::path out = fresh_folder("claimed");
+    study_settings s = tiny_settings();
+    s.count = 1;
+    run_into(out, s, 1);
+    s.compression.wall_speed = 0.4;
+    run_options o;
+    o.out = out;
+    CHECK_THROWS_AS(run_study(s, o), study_mismatch);
+}
+
+TEST_CASE("study: figures and report from a small results file") {
+    const fs::path out = fresh_folder("plots");
+    // Twelve synthetic agglomerates, one band of Figure 7 left empty, one agglomerate without a breakage.
+    std::vector<study_record> records;
+    for (std::uint64_t i = 0; i < 12; ++i) {
+        study_record r;
+        r.index = i;
+        r.seed = i + 100;
+        r.mixing_ratio = i == 11 ? 0.99 : 0.01 + 0.07 * static_cast<double>(i);
+        for (std::size_t k = 0; k < r.values.size(); ++k) r.values[k] = 0.3 + 0.01 * static_cast<double>(k + i);
+        r.set("breakage_detected", i != 3).set("max_force_before_break_N", i == 3 ? std::nan("") : 100.0 - 20 * r.mixing_ratio);
+        r.set("largest_fragment_volume_fraction", 0.5).set("second_fragment_volume_fraction", 0.3);
+        r.set("rest_volume_fraction", 0.2).set("breakage_displacement_m", 1e-4);
+        records.push_back(r);
+        study_curve c{i, r.mixing_ratio, {0.0, 1e-4, 2e-4}, {0.0, 5.0, 2.0}};
+        save_curve(agglomerate_path(out, i, "curve.csv"), c);
+    }
+    agglo::io::write_file_atomically(out / "results.csv", results_csv(records));
+    const agglo::io::csv_table table = agglo::io::csv_table::load(out / "results.csv");
+    const curve_source curves = [&](std::uint64_t index, double a) -> std::optional<study_curve> {
+        return load_curve(agglomerate_path(out, index, "curve.csv"), index, a);
+    };
+    for (const std::string& name : write_figures(table, curves, out)) {
+        const std::string png = agglo::io::read_file(out / name);
+        CHECK(png.size() > 1000);
+        CHECK(png.substr(1, 3) == "PNG");
+    }
+    report_context ctx;
+    ctx.planned = 12;
+    const std::string md = study_report(table, ctx);
+    CHECK(md.find("48 %") != std::string::npos);
+    CHECK(md.find("| largest fragment | 50.0 +- 0.0 (n = 12) % | 48 % |") != std::string::npos);
+    // max force 100 - 20 a falls with a: the fitted quadratic is lowest at a = 1.
+    CHECK(md.find("lowest on [0, 1] at a = 1.00") != std::string::npos);
+}
