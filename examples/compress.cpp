@@ -27,7 +27,7 @@ struct options {
     std::uint64_t seed = 1;
     fs::path in, out = "agglo-compress-out";
     std::string rolling = "constant";
-    std::string bonded_contacts = "excluded";
+    std::string bonded_contacts = "parallel";
     double snapshot_interval = 4e-3;  // s; 0 writes none
     double checkpoint_interval = 60;  // s of wall time between checkpoints; 0 writes none
     bool resume = false;
@@ -248,8 +248,8 @@ int main(int argc, char** argv) {
     cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
     cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
     cli.choice("--rolling", {"constant", "spring-dashpot", "none"}, "rolling resistance model", &o.rolling);
-    cli.choice("--bonded-contacts", {"excluded", "parallel"},
-               "contact between bonded particles: none until the bond breaks (MUSEN), or in parallel with it",
+    cli.choice("--bonded-contacts", {"parallel", "excluded"},
+               "contact between bonded particles: in parallel with the bond, or none until it breaks",
                &o.bonded_contacts);
     cli.option("--particle-youngs-modulus", "PA", "Young's modulus of the particles", &c.particle.youngs_modulus);
     cli.option("--particle-poisson", "NU", "Poisson ratio of the particles", &c.particle.poisson_ratio);

@@ -10,8 +10,8 @@
 namespace {
 
 // A small agglomerate (r = 1.5 mm, about 70 particles) with bonds ten times weaker than the paper's and a wall 25
-// times faster, so that it breaks within a few ten thousand steps. Contacts act in parallel with the bonds: with
-// contacts excluded across bonds (the default, MUSEN's model) such a fast, weak run bursts into debris.
+// times faster, so that it breaks within a few ten thousand steps. Contacts act in parallel with the bonds (the
+// default); with contacts excluded across bonds such a fast, weak run bursts into debris.
 const agglo::stochastic_agglomerate& small_agglomerate() {
     static const agglo::stochastic_agglomerate agg = [] {
         agglo::agglomerate_params p;
@@ -63,15 +63,14 @@ TEST_CASE("compression: the energy balance closes for every contact law") {
 }
 
 TEST_CASE("compression: with contacts excluded across bonds, the energy of contacts switched on by breaks is booked") {
-    // MUSEN's model: bonded spheres pass into each other, and a bond breaking there starts a Hertz contact at that
+    // The design notes' model: bonded spheres pass into each other, and a bond breaking there starts a Hertz contact at that
     // overlap. The run books that energy; with it the balance closes as above (measured 1.8e-3 at 0.1 m/s; at
     // 0.5 m/s the bursts it causes are violent enough that the half-step bookings drift by tens of per cent, which is
     // why this test uses the slower wall).
     auto params = fast_params();
     params.wall_speed = 0.1;
-    params.bonded_contacts = agglo::compression_params{}.bonded_contacts;
+    params.bonded_contacts = agglo::bonded_contact_model::excluded;
     const auto run = compressed<agglo::musen_hertz_mindlin>(params);
-    CHECK(run.params().bonded_contacts == agglo::bonded_contact_model::excluded);
     CHECK(run.contact_activation_energy() > 0.0);
     CHECK(run.energy_balance_error() < 5e-3);
 }

@@ -52,13 +52,14 @@
 
 namespace agglo {
 
-// Contact between two particles joined by an intact bond. `excluded` (the paper's software, MUSEN): no contact
-// while the bond holds; contact resumes when it breaks. Under compression bonded spheres then pass into each other,
-// and a bond that breaks there switches on a Hertz contact at that overlap, whose elastic energy appears from
-// nothing: the run books it as contact activation energy, so that the energy balance still closes and the artefact
-// is visible. `parallel`: wherever their surfaces touch, the contact law acts in parallel with the bond, as in
-// Potyondy & Cundall's bonded-particle model, and no energy appears (docs/design.md).
-enum class bonded_contact_model { excluded, parallel };
+// Contact between two particles joined by an intact bond. `parallel` (default): wherever their surfaces touch, the
+// contact law acts in parallel with the bond, as in Potyondy & Cundall's bonded-particle model. `excluded` (the
+// design notes' reading of MUSEN): no contact while the bond holds; contact resumes when it breaks. Under compression
+// bonded spheres then pass into each other, and a bond that breaks there switches on a Hertz contact at that
+// overlap, whose elastic energy appears from nothing (booked as contact activation energy, so that the energy
+// balance still closes): in the paper's default agglomerate this sets off a chain reaction that breaks every bond
+// within a few per cent of deformation (docs/design.md).
+enum class bonded_contact_model { parallel, excluded };
 
 // Defaults: the paper's Tables 1 and 3 and section 2.2; restitution and binder Poisson ratio are not in the paper
 // (physics.md section 1).
@@ -77,7 +78,7 @@ struct compression_params {
     double skin_fraction = 0.4;        // Verlet skin / smallest particle radius, > 0
     double thick_bond_radius = 0.15e-3;  // m: bonds thicker than this count as thick (k_b (r1 + r2) / 2 in the paper)
     breakage_criterion criterion{};
-    bonded_contact_model bonded_contacts = bonded_contact_model::excluded;
+    bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
 
     void validate() const {
         agglo::validate(particle);
