@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "common/cli.hpp"
+#include "common/compression_options.hpp"
 
 namespace fs = std::filesystem;
 
@@ -26,8 +27,7 @@ struct options {
     double mixing_ratio = 0.5;
     std::uint64_t seed = 1;
     fs::path in, out = "agglo-compress-out";
-    std::string rolling = "constant";
-    std::string bonded_contacts = "parallel";
+    agglo::cli::compression_choices choice;
     double snapshot_interval = 4e-3;  // s; 0 writes none
     double checkpoint_interval = 60;  // s of wall time between checkpoints; 0 writes none
     bool resume = false;
@@ -110,10 +110,10 @@ void write_results(const Run& run, const options& o, double runtime_s) {
         .add("energy_balance_error", run.energy_balance_error())
         .add("wall_work_J", run.wall_work())
         .add("contact_activation_energy_J", run.contact_activation_energy())
-        .add("contact_law", o.rolling == "constant" ? "hertz-mindlin, constant rolling torque (MUSEN)"
-                            : o.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
+        .add("contact_law", o.choice.rolling == "constant" ? "hertz-mindlin, constant rolling torque (MUSEN)"
+                            : o.choice.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
                                                             : "hertz-mindlin, no rolling resistance")
-        .add("bonded_contacts", o.bonded_contacts)
+        .add("bonded_contacts", o.choice.bonded_contacts)
         .add("wall_speed_m_per_s", run.params().wall_speed)
         .add("dt_fraction", run.params().dt_fraction)
         .add("mixing_ratio", o.in.empty() ? o.mixing_ratio : std::nan(""))
@@ -237,36 +237,8 @@ int main(int argc, char** argv) {
     cli.option("--seed", "N", "seed of the generated agglomerate", &o.seed);
     cli.option("--in", "DIR", "compress DIR/particles.csv and DIR/bonds.csv (as agglo-generate writes) instead", &o.in);
     cli.option("--out", "DIR", "output folder", &o.out);
-    cli.option("--wall-speed", "V", "speed of the upper wall, m/s", &c.wall_speed);
-    cli.option("--max-deformation", "F", "stop at this displacement / initial height, (0, 1)", &c.max_deformation);
-    cli.option("--dt-fraction", "F", "time step / smallest Rayleigh time, (0, 1]", &c.dt_fraction);
-    cli.option("--output-interval", "S", "time between force samples, s", &c.output_interval);
+    agglo::cli::bind_compression_options(cli, c, o.choice);
     cli.option("--snapshot-interval", "S", "time between VTK snapshots, s (0: none)", &o.snapshot_interval);
-    cli.flag("--stop-after-break", "stop --stop-margin after the primary breakage", &c.stop_after_break);
-    cli.option("--stop-margin", "F", "extra displacement / initial height after the breakage", &c.stop_margin);
-    cli.option("--restitution", "E", "restitution coefficient of all contacts, (0, 1]", &c.particle_particle.restitution);
-    cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
-    cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
-    cli.choice("--rolling", {"constant", "spring-dashpot", "none"}, "rolling resistance model", &o.rolling);
-    cli.choice("--bonded-contacts", {"parallel", "excluded"},
-               "contact between bonded particles: in parallel with the bond, or none until it breaks",
-               &o.bonded_contacts);
-    cli.option("--particle-youngs-modulus", "PA", "Young's modulus of the particles", &c.particle.youngs_modulus);
-    cli.option("--particle-poisson", "NU", "Poisson ratio of the particles", &c.particle.poisson_ratio);
-    cli.option("--particle-density", "KG_M3", "density of the particles", &c.particle.density);
-    cli.option("--wall-youngs-modulus", "PA", "Young's modulus of the walls", &c.wall.youngs_modulus);
-    cli.option("--wall-poisson", "NU", "Poisson ratio of the walls", &c.wall.poisson_ratio);
-    cli.option("--binder-youngs-modulus", "PA", "Young's modulus of the bonds", &c.binder.youngs_modulus);
-    cli.option("--binder-poisson", "NU", "Poisson ratio of the bonds", &c.binder.poisson_ratio);
-    cli.option("--tensile-strength", "PA", "tensile strength of the bonds", &c.binder.tensile_strength);
-    cli.option("--shear-strength", "PA", "shear strength of the bonds", &c.binder.shear_strength);
-    cli.option("--bond-damping-time", "S", "stiffness-proportional bond damping time (0: none, as MUSEN)",
-               &c.binder.damping_time);
-    cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
-               &c.criterion.largest_fraction);
-    cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &c.criterion.min_fragment_particles);
-    cli.option("--thick-bond-radius", "M", "bonds thicker than this count as thick", &c.thick_bond_radius);
-    cli.option("--skin-fraction", "F", "Verlet skin / smallest particle radius", &c.skin_fraction);
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints (0: none)", &o.checkpoint_interval);
     cli.flag("--resume", "continue from DIR/checkpoint.bin of an interrupted run with the same options", &o.resume);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
@@ -281,9 +253,7 @@ int main(int argc, char** argv) {
             }
             o.fingerprint += std::string(arg) + '\n';
         }
-        c.particle_wall = c.particle_particle;
-        c.bonded_contacts = o.bonded_contacts == "parallel" ? agglo::bonded_contact_model::parallel
-                                                            : agglo::bonded_contact_model::excluded;
+        agglo::cli::finish_compression_options(c, o.choice);
         agglo::sphere_packing spheres;
         agglo::bond_set bonds;
         if (o.in.empty()) {
@@ -295,8 +265,8 @@ int main(int argc, char** argv) {
             spheres = agglo::io::load_particles_csv(o.in / "particles.csv");
             bonds = agglo::io::load_bonds_csv(o.in / "bonds.csv", spheres);
         }
-        if (o.rolling == "constant") return compress<agglo::musen_hertz_mindlin>(spheres, bonds, c, o);
-        if (o.rolling == "spring-dashpot") return compress<agglo::hertz_mindlin_rolling_c>(spheres, bonds, c, o);
+        if (o.choice.rolling == "constant") return compress<agglo::musen_hertz_mindlin>(spheres, bonds, c, o);
+        if (o.choice.rolling == "spring-dashpot") return compress<agglo::hertz_mindlin_rolling_c>(spheres, bonds, c, o);
         return compress<agglo::hertz_mindlin>(spheres, bonds, c, o);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "agglo-compress: %s\n", e.what());

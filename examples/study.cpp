@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "common/cli.hpp"
+#include "common/compression_options.hpp"
 
 namespace fs = std::filesystem;
 
@@ -31,8 +32,8 @@ struct program_options {
     std::uint64_t workers = 0, shard = 0, shards = 1;
     double checkpoint_interval = 60.0;
     bool quick = false, quiet = false;
-    std::string rolling = "constant", bonded_contacts = "parallel";
-    std::uint64_t max_iterations = 0, debris_particles = 0;
+    agglo::cli::compression_choices choice;
+    std::uint64_t max_iterations = 0;
 };
 
 void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, program_options& o) {
@@ -57,34 +58,7 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
     cli.option("--bond-radius-factor", "KB", "bond radius / smaller particle radius, (0, 1]", &g.bond_radius_factor);
     cli.option("--overlap-tolerance", "TOL", "force-biased stop: max overlap / smaller radius", &g.packing.overlap_tolerance);
     cli.option("--max-iterations", "N", "force-biased iteration limit", &o.max_iterations);
-    cli.option("--wall-speed", "V", "speed of the upper wall, m/s", &c.wall_speed);
-    cli.option("--max-deformation", "F", "stop at this displacement / initial height, (0, 1)", &c.max_deformation);
-    cli.option("--dt-fraction", "F", "time step / smallest Rayleigh time, (0, 1]", &c.dt_fraction);
-    cli.option("--output-interval", "S", "time between force samples, s", &c.output_interval);
-    cli.flag("--stop-after-break", "stop --stop-margin after the primary breakage", &c.stop_after_break);
-    cli.option("--stop-margin", "F", "extra displacement / initial height after the breakage", &c.stop_margin);
-    cli.option("--restitution", "E", "restitution coefficient of all contacts, (0, 1]", &c.particle_particle.restitution);
-    cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
-    cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
-    cli.choice("--rolling", {"constant", "spring-dashpot", "none"}, "rolling resistance model", &o.rolling);
-    cli.choice("--bonded-contacts", {"parallel", "excluded"},
-               "contact between bonded particles: in parallel with the bond, or none until it breaks", &o.bonded_contacts);
-    cli.option("--particle-youngs-modulus", "PA", "Young's modulus of the particles", &c.particle.youngs_modulus);
-    cli.option("--particle-poisson", "NU", "Poisson ratio of the particles", &c.particle.poisson_ratio);
-    cli.option("--particle-density", "KG_M3", "density of the particles", &c.particle.density);
-    cli.option("--wall-youngs-modulus", "PA", "Young's modulus of the walls", &c.wall.youngs_modulus);
-    cli.option("--wall-poisson", "NU", "Poisson ratio of the walls", &c.wall.poisson_ratio);
-    cli.option("--binder-youngs-modulus", "PA", "Young's modulus of the bonds", &c.binder.youngs_modulus);
-    cli.option("--binder-poisson", "NU", "Poisson ratio of the bonds", &c.binder.poisson_ratio);
-    cli.option("--tensile-strength", "PA", "tensile strength of the bonds", &c.binder.tensile_strength);
-    cli.option("--shear-strength", "PA", "shear strength of the bonds", &c.binder.shear_strength);
-    cli.option("--bond-damping-time", "S", "stiffness-proportional bond damping time (0: none, as MUSEN)",
-               &c.binder.damping_time);
-    cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
-               &c.criterion.largest_fraction);
-    cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &o.debris_particles);
-    cli.option("--thick-bond-radius", "M", "bonds thicker than this count as thick", &c.thick_bond_radius);
-    cli.option("--skin-fraction", "F", "Verlet skin / smallest particle radius", &c.skin_fraction);
+    agglo::cli::bind_compression_options(cli, c, o.choice);
 }
 
 std::string clock_text(double seconds) {
@@ -152,12 +126,9 @@ int main(int argc, char** argv) {
             return merge(merge_folders, o);
         }
         if (o.max_iterations > 0) settings.microstructure.packing.max_iterations = static_cast<std::size_t>(o.max_iterations);
-        if (o.debris_particles > 0) settings.compression.criterion.min_fragment_particles = static_cast<std::size_t>(o.debris_particles);
-        settings.compression.particle_wall = settings.compression.particle_particle;
-        settings.compression.bonded_contacts = o.bonded_contacts == "parallel" ? agglo::bonded_contact_model::parallel
-                                                                               : agglo::bonded_contact_model::excluded;
-        settings.rolling = o.rolling == "constant"         ? agglo::study::rolling_model::constant
-                           : o.rolling == "spring-dashpot" ? agglo::study::rolling_model::spring_dashpot
+        agglo::cli::finish_compression_options(settings.compression, o.choice);
+        settings.rolling = o.choice.rolling == "constant"         ? agglo::study::rolling_model::constant
+                           : o.choice.rolling == "spring-dashpot" ? agglo::study::rolling_model::spring_dashpot
                                                            : agglo::study::rolling_model::none;
 
         std::vector<std::string> notes;

@@ -1,0 +1,58 @@
+// The command-line options of the compression experiment, shared by agglo-compress and agglo-study so that both
+// accept the same names, ranges and help texts.
+#pragma once
+
+#include <string>
+
+#include <agglo/experiments/uniaxial_compression.hpp>
+
+#include "cli.hpp"
+
+namespace agglo::cli {
+
+// Choices that are names on the command line and types or enums in the code.
+struct compression_choices {
+    std::string rolling = "constant";  // constant | spring-dashpot | none
+    std::string bonded_contacts = "parallel";
+};
+
+inline void bind_compression_options(parser& cli, compression_params& c, compression_choices& choice) {
+    cli.option("--wall-speed", "V", "speed of the upper wall, m/s", &c.wall_speed);
+    cli.option("--max-deformation", "F", "stop at this displacement / initial height, (0, 1)", &c.max_deformation);
+    cli.option("--dt-fraction", "F", "time step / smallest Rayleigh time, (0, 1]", &c.dt_fraction);
+    cli.option("--output-interval", "S", "time between force samples, s", &c.output_interval);
+    cli.flag("--stop-after-break", "stop --stop-margin after the primary breakage", &c.stop_after_break);
+    cli.option("--stop-margin", "F", "extra displacement / initial height after the breakage", &c.stop_margin);
+    cli.option("--restitution", "E", "restitution coefficient of all contacts, (0, 1]", &c.particle_particle.restitution);
+    cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
+    cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
+    cli.choice("--rolling", {"constant", "spring-dashpot", "none"}, "rolling resistance model", &choice.rolling);
+    cli.choice("--bonded-contacts", {"parallel", "excluded"},
+               "contact between bonded particles: in parallel with the bond, or none until it breaks",
+               &choice.bonded_contacts);
+    cli.option("--particle-youngs-modulus", "PA", "Young's modulus of the particles", &c.particle.youngs_modulus);
+    cli.option("--particle-poisson", "NU", "Poisson ratio of the particles", &c.particle.poisson_ratio);
+    cli.option("--particle-density", "KG_M3", "density of the particles", &c.particle.density);
+    cli.option("--wall-youngs-modulus", "PA", "Young's modulus of the walls", &c.wall.youngs_modulus);
+    cli.option("--wall-poisson", "NU", "Poisson ratio of the walls", &c.wall.poisson_ratio);
+    cli.option("--binder-youngs-modulus", "PA", "Young's modulus of the bonds", &c.binder.youngs_modulus);
+    cli.option("--binder-poisson", "NU", "Poisson ratio of the bonds", &c.binder.poisson_ratio);
+    cli.option("--tensile-strength", "PA", "tensile strength of the bonds", &c.binder.tensile_strength);
+    cli.option("--shear-strength", "PA", "shear strength of the bonds", &c.binder.shear_strength);
+    cli.option("--bond-damping-time", "S", "stiffness-proportional bond damping time (0: none, as MUSEN)",
+               &c.binder.damping_time);
+    cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
+               &c.criterion.largest_fraction);
+    cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &c.criterion.min_fragment_particles);
+    cli.option("--thick-bond-radius", "M", "bonds thicker than this count as thick", &c.thick_bond_radius);
+    cli.option("--skin-fraction", "F", "Verlet skin / smallest particle radius", &c.skin_fraction);
+}
+
+// After parsing: the same coefficients at the walls as between particles, and the named choices applied.
+inline void finish_compression_options(compression_params& c, const compression_choices& choice) {
+    c.particle_wall = c.particle_particle;
+    c.bonded_contacts =
+        choice.bonded_contacts == "parallel" ? bonded_contact_model::parallel : bonded_contact_model::excluded;
+}
+
+}  // namespace agglo::cli
