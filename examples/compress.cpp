@@ -4,6 +4,7 @@
 #include <agglo/io/binary_archive.hpp>
 #include <agglo/io/agglomerate_files.hpp>
 #include <agglo/io/json.hpp>
+#include <agglo/io/result_fields.hpp>
 #include <agglo/io/plot.hpp>
 #include <agglo/io/vtk.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
@@ -81,34 +82,12 @@ void write_results(const Run& run, const options& o, double runtime_s) {
 
     const auto& b = run.breakage();
     agglo::io::json_object j;
-    j.add("breakage_detected", b.detected)
-        .add("breakage_time_s", b.detected ? b.time : std::nan(""))
-        .add("breakage_displacement_m", b.detected ? b.displacement : std::nan(""))
-        .add("max_force_before_break_N", b.detected ? b.max_force_before : std::nan(""))
-        .add("breakage_energy_J_per_kg", b.detected ? run.breakage_energy_per_mass() : std::nan(""))
-        .add("deformation_at_break", b.detected ? run.deformation_at_break() : std::nan(""))
-        .add("damage_ratio", b.detected ? b.damage.damage_ratio : std::nan(""))
-        .add("damage_ratio_volume", b.detected ? b.damage.damage_ratio_volume : std::nan(""))
-        .add("thin_broken_bond_volume_fraction", b.detected ? b.damage.thin_broken_volume_fraction : std::nan(""))
-        .add("thick_broken_bond_volume_fraction", b.detected ? b.damage.thick_broken_volume_fraction : std::nan(""))
-        .add("largest_fragment_volume_fraction", b.detected ? b.fragments.largest_fragment_volume_fraction : std::nan(""))
-        .add("second_fragment_volume_fraction", b.detected ? b.fragments.second_fragment_volume_fraction : std::nan(""))
-        .add("rest_volume_fraction", b.detected ? b.fragments.rest_volume_fraction : std::nan(""))
-        .add("n_fragments_at_break", static_cast<std::uint64_t>(b.fragments.n_fragments))
-        .add("n_particles", static_cast<std::uint64_t>(run.state().size()))
+    agglo::io::visit_breakage_fields(run, [&](std::string_view name, auto value) { j.add(name, value); });
+    j.add("n_particles", static_cast<std::uint64_t>(run.state().size()))
         .add("n_bonds", static_cast<std::uint64_t>(run.initial_bonds()))
-        .add("n_broken_bonds_end", static_cast<std::uint64_t>(run.broken_bonds()))
-        .add("steps", static_cast<std::uint64_t>(run.steps()))
-        .add("dt_s", run.dt())
-        .add("simulated_time_s", run.time())
-        .add("final_deformation", run.displacement() / run.initial_height())
         .add("stopped_by", run.params().stop_after_break && b.detected ? "stop_after_break" : "max_deformation")
-        .add("initial_height_m", run.initial_height())
-        .add("agglomerate_mass_kg", run.mass())
         .add("runtime_s", runtime_s)
         .add("particle_steps_per_s", static_cast<double>(run.state().size()) * static_cast<double>(run.steps()) / runtime_s)
-        .add("energy_balance_error", run.energy_balance_error())
-        .add("wall_work_J", run.wall_work())
         .add("contact_activation_energy_J", run.contact_activation_energy())
         .add("contact_law", o.choice.rolling == "constant" ? "hertz-mindlin, constant rolling torque (MUSEN)"
                             : o.choice.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"

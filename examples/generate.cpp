@@ -2,6 +2,7 @@
 // network of an existing packing (--packing). Writes particles.csv, bonds.csv, agglomerate.vtk and summary.json.
 #include <agglo/io/agglomerate_files.hpp>
 #include <agglo/io/json.hpp>
+#include <agglo/io/result_fields.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
 
 #include <cstdio>
@@ -15,29 +16,9 @@ namespace {
 
 agglo::io::json_object summarise(const agglo::stochastic_agglomerate& agg, const agglo::agglomerate_params& p,
                                  std::uint64_t seed, bool generated) {
-    const auto& s = agg.statistics;
     agglo::io::json_object j;
-    j.add("n_particles", static_cast<std::uint64_t>(s.n_particles))
-        .add("n_large", static_cast<std::uint64_t>(s.n_large))
-        .add("n_small", static_cast<std::uint64_t>(s.n_small))
-        .add("packing_density", s.packing_density)
-        .add("max_overlap_rel", agg.packing_report.max_overlap_rel)
-        .add("mean_overlap_rel", agg.packing_report.mean_overlap_rel)
-        .add("fba_iterations", static_cast<std::uint64_t>(agg.packing_report.iterations))
-        .add("fba_converged", agg.packing_report.converged)
-        .add("n_bonds", static_cast<std::uint64_t>(s.n_bonds))
-        .add("n_spanning_tree_bonds", static_cast<std::uint64_t>(agg.bond_report.n_spanning_tree_bonds))
-        .add("coordination_mean", s.coordination.mean())
-        .add("coordination_sd", s.coordination.sd())
-        .add("particle_radius_mean_m", s.particle_radius.mean())
-        .add("particle_radius_sd_m", s.particle_radius.sd())
-        .add("bond_radius_mean_m", s.bond_radius.mean())
-        .add("bond_radius_sd_m", s.bond_radius.sd())
-        .add("threshold_l", agg.bond_report.threshold_l)
-        .add("bond_volume_ratio", s.binder_ratio)
-        .add("bond_volume_target_reached", agg.bond_report.target_reached)
-        .add("connected", agg.bond_report.connected)
-        .add("runtime_s", agg.runtime_s)
+    agglo::io::visit_microstructure_fields(agg, [&](std::string_view name, auto value) { j.add(name, value); });
+    j.add("runtime_s", agg.runtime_s)
         .add("generated", generated)
         .add("seed", seed)
         .add("mixing_ratio", p.mixing_ratio)

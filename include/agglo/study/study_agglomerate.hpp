@@ -20,6 +20,7 @@
 #include "agglo/core/error.hpp"
 #include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/io/binary_archive.hpp"
+#include "agglo/io/result_fields.hpp"
 #include "agglo/microstructure/stochastic_agglomerate.hpp"
 #include "agglo/study/study_plan.hpp"
 #include "agglo/study/study_record.hpp"
@@ -47,56 +48,12 @@ inline constexpr std::uint64_t checkpoint_magic = 0x61676c6f73747564ULL;  // "ag
 struct stop_signal {};
 
 inline void record_microstructure(study_record& r, const stochastic_agglomerate& agg) {
-    const auto& s = agg.statistics;
-    r.set("n_particles", static_cast<double>(s.n_particles))
-        .set("n_large", static_cast<double>(s.n_large))
-        .set("n_small", static_cast<double>(s.n_small))
-        .set("packing_density", s.packing_density)
-        .set("max_overlap_rel", agg.packing_report.max_overlap_rel)
-        .set("mean_overlap_rel", agg.packing_report.mean_overlap_rel)
-        .set("fba_iterations", static_cast<double>(agg.packing_report.iterations))
-        .set("fba_converged", agg.packing_report.converged)
-        .set("n_bonds", static_cast<double>(s.n_bonds))
-        .set("n_spanning_tree_bonds", static_cast<double>(agg.bond_report.n_spanning_tree_bonds))
-        .set("coordination_mean", s.coordination.mean())
-        .set("coordination_sd", s.coordination.sd())
-        .set("particle_radius_mean_m", s.particle_radius.mean())
-        .set("particle_radius_sd_m", s.particle_radius.sd())
-        .set("bond_radius_mean_m", s.bond_radius.mean())
-        .set("bond_radius_sd_m", s.bond_radius.sd())
-        .set("threshold_l", agg.bond_report.threshold_l)
-        .set("bond_volume_ratio", s.binder_ratio)
-        .set("bond_volume_target_reached", agg.bond_report.target_reached)
-        .set("connected", agg.bond_report.connected);
+    io::visit_microstructure_fields(agg, [&](std::string_view name, auto value) { r.set(name, static_cast<double>(value)); });
 }
 
 template <class Run>
 void record_breakage(study_record& r, const Run& run) {
-    const auto& b = run.breakage();
-    const double nan = std::nan("");
-    r.set("breakage_detected", b.detected)
-        .set("breakage_time_s", b.detected ? b.time : nan)
-        .set("breakage_displacement_m", b.detected ? b.displacement : nan)
-        .set("max_force_before_break_N", b.detected ? b.max_force_before : nan)
-        .set("breakage_energy_J_per_kg", b.detected ? run.breakage_energy_per_mass() : nan)
-        .set("deformation_at_break", b.detected ? run.deformation_at_break() : nan)
-        .set("damage_ratio", b.detected ? b.damage.damage_ratio : nan)
-        .set("damage_ratio_volume", b.detected ? b.damage.damage_ratio_volume : nan)
-        .set("thin_broken_bond_volume_fraction", b.detected ? b.damage.thin_broken_volume_fraction : nan)
-        .set("thick_broken_bond_volume_fraction", b.detected ? b.damage.thick_broken_volume_fraction : nan)
-        .set("largest_fragment_volume_fraction", b.detected ? b.fragments.largest_fragment_volume_fraction : nan)
-        .set("second_fragment_volume_fraction", b.detected ? b.fragments.second_fragment_volume_fraction : nan)
-        .set("rest_volume_fraction", b.detected ? b.fragments.rest_volume_fraction : nan)
-        .set("n_fragments_at_break", static_cast<double>(b.fragments.n_fragments))
-        .set("n_broken_bonds_end", static_cast<double>(run.broken_bonds()))
-        .set("steps", static_cast<double>(run.steps()))
-        .set("dt_s", run.dt())
-        .set("simulated_time_s", run.time())
-        .set("final_deformation", run.displacement() / run.initial_height())
-        .set("initial_height_m", run.initial_height())
-        .set("agglomerate_mass_kg", run.mass())
-        .set("energy_balance_error", run.energy_balance_error())
-        .set("wall_work_J", run.wall_work());
+    io::visit_breakage_fields(run, [&](std::string_view name, auto value) { r.set(name, static_cast<double>(value)); });
 }
 
 template <class Law>
