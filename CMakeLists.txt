@@ -19,6 +19,9 @@ option(AGGLO_BUILD_EXAMPLES "Build agglo's example programs" ${PROJECT_IS_TOP_LE
 option(AGGLO_BUILD_BENCHMARKS "Build agglo's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(AGGLO_INSTALL "Generate agglo's install target" ${PROJECT_IS_TOP_LEVEL})
 option(AGGLO_NATIVE "Build our own programs with -march=native" OFF)
+# MPI is for agglo-study alone (one study across the ranks of mpirun); the library never needs it.
+set(AGGLO_WITH_MPI AUTO CACHE STRING "agglo-study under mpirun: AUTO (if MPI is found), ON (MPI required) or OFF")
+set_property(CACHE AGGLO_WITH_MPI PROPERTY STRINGS AUTO ON OFF)
 
 if(NOT TARGET Eigen3::Eigen)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -59,6 +62,23 @@ if(AGGLO_BUILD_TESTS OR AGGLO_BUILD_EXAMPLES OR AGGLO_BUILD_BENCHMARKS)
     target_compile_options(agglo_dev INTERFACE -march=native)
   endif()
   find_package(Threads REQUIRED)
+endif()
+
+# Found here, above tests/ and examples/, because both use it: the program links it, the tests run it under mpiexec.
+set(AGGLO_STUDY_MPI FALSE)
+if(AGGLO_BUILD_EXAMPLES)
+  string(TOUPPER "${AGGLO_WITH_MPI}" _agglo_mpi)
+  if(_agglo_mpi STREQUAL "AUTO")
+    find_package(MPI COMPONENTS CXX)
+  elseif(_agglo_mpi MATCHES "^(ON|YES|TRUE|Y|1)$")
+    find_package(MPI REQUIRED COMPONENTS CXX)
+  elseif(NOT _agglo_mpi MATCHES "^(OFF|NO|FALSE|N|0)$")
+    message(FATAL_ERROR "AGGLO_WITH_MPI = '${AGGLO_WITH_MPI}' is invalid; valid: AUTO, ON, OFF")
+  endif()
+  if(NOT _agglo_mpi MATCHES "^(OFF|NO|FALSE|N|0)$" AND MPI_CXX_FOUND)
+    set(AGGLO_STUDY_MPI TRUE)
+  endif()
+  message(STATUS "agglo-study under mpirun (AGGLO_WITH_MPI=${AGGLO_WITH_MPI}): ${AGGLO_STUDY_MPI}")
 endif()
 
 if(AGGLO_BUILD_TESTS)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs everything agglo's build, tests, examples and plots need, from Debian's packages. Run as root (or with sudo).
 set -euo pipefail
-packages=(build-essential cmake libeigen3-dev libnanoflann-dev catch2 libfmt-dev)
+# OpenMPI is optional for the build (agglo-study under mpirun); the tests run the MPI path when it is there.
+packages=(build-essential cmake libeigen3-dev libnanoflann-dev catch2 libfmt-dev libopenmpi-dev openmpi-bin)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

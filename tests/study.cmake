@@ -1,5 +1,6 @@
 # agglo-study run as a user would: a tiny study (r = 1.5 mm, weak bonds, fast wall, stopped after the breakage;
-# about a second), the same study in two shards and their merge, and the refusals of bad input.
+# about a second), the same study in two shards and their merge, and the refusals of bad input; built with MPI, the
+# same under mpiexec with 2 ranks.
 # Included from tests/CMakeLists.txt after agglo_example_test is defined.
 if(AGGLO_BUILD_EXAMPLES)
   set(study_tiny --quiet --count 4 --agglomerate-radius 1.5e-3 --tensile-strength 5e6 --shear-strength 5e6
@@ -18,6 +19,10 @@ if(AGGLO_BUILD_EXAMPLES)
     ARGS --quiet --merge ${study_out}/study-shard-0 ${study_out}/study-shard-1 --out ${study_out}/study-merge
     FILES results.csv report.md figure7_force_displacement.png figure9_strength.png)
   set_tests_properties("example: study-merge" PROPERTIES DEPENDS "example: study-shard-0;example: study-shard-1")
+  add_test(NAME "example: study-merge-same"
+    COMMAND ${CMAKE_COMMAND} -DA=${study_out}/study-tiny/results.csv -DB=${study_out}/study-merge/results.csv
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/compare_results.cmake)
+  set_tests_properties("example: study-merge-same" PROPERTIES DEPENDS "example: study-tiny;example: study-merge")
   agglo_example_test(study-merge-incomplete agglo-study ARGS --quiet --merge ${study_out}/study-shard-0
     --out ${study_out}/study-merge-incomplete EXPECT_FAIL ERROR_TEXT missing)
   set_tests_properties("example: study-merge-incomplete" PROPERTIES DEPENDS "example: study-shard-0")
@@ -27,4 +32,47 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(study-merge-nothing agglo-study ARGS --merge EXPECT_FAIL ERROR_TEXT "--merge needs")
   agglo_example_test(study-merge-missing agglo-study ARGS --merge /nonexistent EXPECT_FAIL ERROR_TEXT nonexistent)
   agglo_example_test(study-unknown-flag agglo-study ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
+endif()
+
+if(AGGLO_BUILD_EXAMPLES AND AGGLO_STUDY_MPI)
+  # 2 ranks on any machine, as root too (CI), on shared memory alone: a container may lack the network interfaces
+  # and the cross-memory attach that Open MPI tries by default. Variables, not flags, so that another MPI ignores them.
+  set(study_mpi_environment OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+      OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_pml=ob1 OMPI_MCA_btl=self,vader
+      OMPI_MCA_btl_vader_single_copy_mechanism=none)
+  # The tiny study with its progress lines (not --quiet), and the default workers: the node's cores among the ranks.
+  set(study_tiny_mpi ${study_tiny})
+  list(REMOVE_ITEM study_tiny_mpi --quiet)
+  list(APPEND study_tiny_mpi --workers 0)
+  function(agglo_mpi_study_test name)
+    cmake_parse_arguments(X "RESUME;EXPECT_FAIL" "EXPECT;REFERENCE;BLOCK;ERROR_TEXT" "ARGS" ${ARGN})
+    string(REPLACE ";" "|" run "${MPIEXEC_EXECUTABLE};${MPIEXEC_NUMPROC_FLAG};2;${MPIEXEC_PREFLAGS};$<TARGET_FILE:agglo-study>;${MPIEXEC_POSTFLAGS}")
+    string(REPLACE ";" "|" args "${X_ARGS}")
+    add_test(NAME "example: ${name}"
+      COMMAND ${CMAKE_COMMAND} "-DRUN=${run}" "-DARGS=${args}" -DOUT=${study_out}/${name} "-DEXPECT=${X_EXPECT}"
+              -DREFERENCE=${X_REFERENCE} -DRESUME=${X_RESUME} -DBLOCK=${X_BLOCK} -DEXPECT_FAIL=${X_EXPECT_FAIL}
+              "-DERROR_TEXT=${X_ERROR_TEXT}" -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_mpi_study.cmake)
+    # A hang (a rank waiting for one that is gone) fails the test instead of the whole run.
+    set_tests_properties("example: ${name}" PROPERTIES TIMEOUT 120 ENVIRONMENT "${study_mpi_environment}")
+  endfunction()
+  # The serial study's results, then a run killed after two agglomerates were left and resumed, then a finished one.
+  agglo_mpi_study_test(study-mpi ARGS ${study_tiny_mpi} --out ${study_out}/study-mpi EXPECT "on 2 MPI ranks"
+    REFERENCE ${study_out}/study-tiny/results.csv RESUME)
+  set_tests_properties("example: study-mpi" PROPERTIES DEPENDS "example: study-tiny")
+  # --shard composes with the ranks: the ranks share the shard.
+  agglo_mpi_study_test(study-mpi-shard ARGS ${study_tiny_mpi} --shard 1 --shards 2 --out ${study_out}/study-mpi-shard
+    EXPECT "shard 1 of 2" REFERENCE ${study_out}/study-shard-1/results.csv)
+  set_tests_properties("example: study-mpi-shard" PROPERTIES DEPENDS "example: study-shard-1")
+  # --merge runs on rank 0 alone.
+  agglo_mpi_study_test(study-mpi-merge
+    ARGS --merge ${study_out}/study-shard-0 ${study_out}/study-shard-1 --out ${study_out}/study-mpi-merge
+    EXPECT "merged 2 folders: 4 of 4" REFERENCE ${study_out}/study-tiny/results.csv)
+  set_tests_properties("example: study-mpi-merge" PROPERTIES
+    DEPENDS "example: study-tiny;example: study-shard-0;example: study-shard-1")
+  # Errors end every rank: bad input (every rank alike), a folder rank 0 cannot use, a record a rank cannot write.
+  agglo_mpi_study_test(study-mpi-bad-speed ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT wall_speed)
+  agglo_mpi_study_test(study-mpi-unknown-flag ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
+  agglo_mpi_study_test(study-mpi-bad-out ARGS ${study_tiny_mpi} --out /dev/null EXPECT_FAIL ERROR_TEXT /dev/null)
+  agglo_mpi_study_test(study-mpi-write-fails ARGS ${study_tiny_mpi} --out ${study_out}/study-mpi-write-fails
+    BLOCK agglomerates/agglomerate_000001.curve.csv EXPECT_FAIL ERROR_TEXT "stopping all ranks")
 endif()
