@@ -170,7 +170,7 @@ unsigned default_workers(const agglo::cli::cpu_mask& cpus, unsigned sharing) {
     return std::max(1u, agglo::cli::cpu_count(cpus) / std::max(1u, sharing));
 }
 
-// The run's options but for the workers: folder, shard, checkpoints, stop on SIGINT/SIGTERM, and the progress bar
+// Everything of run_options but the workers: folder, shard, checkpoints, stop on SIGINT/SIGTERM, and the progress bar
 // and messages on stderr (every second on a terminal, every minute in a batch log).
 agglo::study::run_options run_options_for(const command& c, bool tty) {
     agglo::study::run_options run;
@@ -299,8 +299,8 @@ int run_ranks(const agglo::mpi_study::session& mpi, const command& c) {
         fmt::print("{}, {} left, on {} MPI ranks (rank 0 with {} worker{}{}), into {}\n", run_heading(c),
                    plan.pending.size(), mpi.size(), plan.workers, plan.workers == 1 ? "" : "s",
                    usable * static_cast<unsigned>(mpi.node_size()) < node_cpus
-                       ? fmt::format(", which may use {} of the {} CPUs of {}: mpirun --bind-to none frees them",
-                                     usable, node_cpus, mpi.host())
+                       ? fmt::format(", which may run on {} of the {} CPUs of {}: mpirun binds its ranks unless "
+                                     "--bind-to none", usable, node_cpus, mpi.host())
                        : "",
                    c.o.out.string());
         std::fflush(stdout);

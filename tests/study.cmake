@@ -34,7 +34,7 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(study-unknown-flag agglo-study ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
 endif()
 
-if(AGGLO_BUILD_EXAMPLES AND AGGLO_STUDY_MPI)
+if(AGGLO_BUILD_EXAMPLES AND AGGLO_STUDY_MPI AND MPIEXEC_EXECUTABLE)
   # 2 ranks on any machine, as root too (CI), on shared memory alone: a container may lack the network interfaces
   # and the cross-memory attach that Open MPI tries by default. Variables, not flags, so that another MPI ignores them.
   set(study_mpi_environment OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

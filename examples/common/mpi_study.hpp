@@ -144,7 +144,6 @@ inline constexpr int message_tag = 0x5354;  // "ST"
 struct counts {
     std::uint64_t computed = 0, resumed = 0, failed = 0, running = 0;
     double partial = 0.0;  // sum of the running agglomerates' fractions done
-    bool interrupted = false;
 };
 static_assert(std::is_trivially_copyable_v<counts>);
 
@@ -228,8 +227,8 @@ public:
         detail::counts all;
         try {
             all = mpi_.rank() == 0 ? lead() : follow();
-        } catch (const std::exception& e) {
-            mpi_.abort(e.what());  // never returns: the workers still run, and must not be joined
+        } catch (...) {
+            mpi_.abort(detail::describe(std::current_exception()));  // never returns: the workers must not be joined
         }
         for (auto& t : pool) t.join();
 
@@ -239,7 +238,7 @@ public:
         summary.computed = all.computed;
         summary.resumed = all.resumed;
         summary.failed = all.failed;
-        summary.interrupted = mpi_.rank() == 0 ? all.computed < plan_.pending.size() : all.interrupted;
+        summary.interrupted = mpi_.rank() == 0 ? all.computed < plan_.pending.size() : stop_.load();
         summary.elapsed_s = seconds_since(start_);
         return summary;
     }
@@ -326,7 +325,6 @@ private:
                 ++c.running;
                 c.partial += f;
             }
-        c.interrupted = stop_;
         return c;
     }
 
