@@ -47,32 +47,31 @@ struct pair_bond {
 
 TEST_CASE("compression: the energy balance closes for every contact law") {
     // What the walls put in must reappear as kinetic, elastic (contacts, bonds), dissipated and released energy.
-    // Dashpots and friction are booked with half-step velocities (first order in dt) and a bond acts on the step it
-    // breaks; at dt = 0.1 T_R these leave residuals of 2e-4 to 1e-3 of the work here. Hence 5e-3, which still fails
-    // when any one term is left out: the smallest, damping, is above 1e-2 of the work in this scene (checked).
+    // Contact losses are the work of the dissipative forces at mid-step velocities (forces/midpoint_work.hpp), so
+    // what remains is leapfrog's O(dt^2) error and the bond that acts on the step it breaks: measured 2.8e-4 to
+    // 4.1e-4 of the work here. Hence 2e-3, which still fails when any one term is left out: the smallest, damping,
+    // is above 1e-2 of the work in this scene (checked).
     const auto params = fast_params();
     const auto mindlin = compressed<agglo::hertz_mindlin>(params);
     const auto musen = compressed<agglo::musen_hertz_mindlin>(params);
     const auto rolling_c = compressed<agglo::hertz_mindlin_rolling_c>(params);
     CHECK(mindlin.contact_energy().damping > 1e-2 * mindlin.wall_work());
-    CHECK(mindlin.energy_balance_error() < 5e-3);
-    CHECK(musen.energy_balance_error() < 5e-3);
-    CHECK(rolling_c.energy_balance_error() < 5e-3);
+    CHECK(mindlin.energy_balance_error() < 2e-3);
+    CHECK(musen.energy_balance_error() < 2e-3);
+    CHECK(rolling_c.energy_balance_error() < 2e-3);
     CHECK(musen.contact_energy().rolling > 0.0);
     CHECK(musen.contact_activation_energy() == 0.0);
 }
 
 TEST_CASE("compression: with contacts excluded across bonds, the energy of contacts switched on by breaks is booked") {
-    // The design notes' model: bonded spheres pass into each other, and a bond breaking there starts a Hertz contact at that
-    // overlap. The run books that energy; with it the balance closes as above (measured 1.8e-3 at 0.1 m/s; at
-    // 0.5 m/s the bursts it causes are violent enough that the half-step bookings drift by tens of per cent, which is
-    // why this test uses the slower wall).
+    // The design notes' model: bonded spheres pass into each other, and a bond breaking there starts a Hertz contact
+    // at that overlap. The run books that energy; with it the balance closes as above (measured 2.6e-4 at 0.1 m/s).
     auto params = fast_params();
     params.wall_speed = 0.1;
     params.bonded_contacts = agglo::bonded_contact_model::excluded;
     const auto run = compressed<agglo::musen_hertz_mindlin>(params);
     CHECK(run.contact_activation_energy() > 0.0);
-    CHECK(run.energy_balance_error() < 5e-3);
+    CHECK(run.energy_balance_error() < 2e-3);
 }
 
 TEST_CASE("compression: wall work equals the integral of the recorded force over the displacement") {

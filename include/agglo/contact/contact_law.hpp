@@ -49,6 +49,11 @@ struct contact_result {
     double damping_loss = 0.0;   // dissipated by normal and tangential dashpots in this step, J
     double friction_loss = 0.0;  // dissipated by sliding in this step, J
     double rolling_loss = 0.0;   // dissipated by rolling resistance in this step, J
+    // The dissipative parts, for taking their work with mid-step velocities (forces/midpoint_work.hpp).
+    vec3 normal_damping_force = vec3::Zero();  // on i, N
+    vec3 tangential_force = vec3::Zero();      // on i, N (acting at the contact point)
+    double tangential_energy_change = 0.0;     // J, since the previous step
+    bool sliding = false;
 };
 
 namespace detail {
@@ -78,6 +83,19 @@ struct empty_law_slot {
 };
 template <int Slot, class Law>
 using slot_t = std::conditional_t<is_none_v<Law>, empty_law_slot<Slot>, law_slot<Slot, Law>>;
+
+template <class H>
+concept history_with_energy = requires(const H& h) {
+    { h.energy } -> std::convertible_to<double>;
+};
+
+template <class H>
+double energy_in(const H& h) noexcept {
+    if constexpr (history_with_energy<H>)
+        return h.energy;
+    else
+        return 0.0;
+}
 
 template <class T>
 concept damping_with_clamp = requires(const T& d) {
@@ -146,6 +164,7 @@ struct contact_law {
             }
             normal_force += damping_force;
             out.damping_loss = -damping_force * k.normal_speed * dt;
+            out.normal_damping_force = damping_force * k.normal;
         }
         out.force = normal_force * k.normal;
         out.normal_energy = normal_part.energy;
@@ -162,6 +181,9 @@ struct contact_law {
             out.tangential_energy = t.energy;
             out.friction_loss = t.slip_loss;
             out.damping_loss += t.damping_loss;
+            out.tangential_force = t.force;
+            out.tangential_energy_change = t.energy_change;
+            out.sliding = t.sliding;
             if constexpr (Rotation) {
                 const vec3 moment_arm = k.normal.cross(t.force);
                 out.torque_i = -k.lever_i * moment_arm;
@@ -181,6 +203,22 @@ struct contact_law {
             out.rolling_loss = r.loss;
         }
         return out;
+    }
+
+    // Elastic energy (J) that a contact's tangential and rolling springs hold in `h`. A contact that separates has
+    // its history reset; the drivers book this energy as dissipated then, which is where the springs' energy goes in
+    // the continuous model (their stiffness falls to zero with the overlap).
+    [[nodiscard]] static double tangential_energy_in(const history_type& h) noexcept {
+        if constexpr (has_history && !std::is_empty_v<tangential_history>)
+            return detail::energy_in(h.tangential);
+        else
+            return 0.0;
+    }
+    [[nodiscard]] static double rolling_energy_in(const history_type& h) noexcept {
+        if constexpr (has_history && !std::is_empty_v<rolling_history>)
+            return detail::energy_in(h.rolling);
+        else
+            return 0.0;
     }
 
 private:

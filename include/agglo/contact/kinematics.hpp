@@ -119,6 +119,8 @@ struct tangential_response {
     double energy = 0.0;        // elastic energy in the tangential spring, J
     double slip_loss = 0.0;     // energy dissipated by sliding in this step, J
     double damping_loss = 0.0;  // energy dissipated by the tangential dashpot in this step, J
+    double energy_change = 0.0;  // energy - the spring's energy after the previous step, J
+    bool sliding = false;        // the force is on the Coulomb limit
 };
 
 struct rolling_response {

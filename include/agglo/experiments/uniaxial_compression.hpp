@@ -16,7 +16,8 @@
 //
 // Energy: wall work (+ the energy of contacts switched on at an overlap, see bonded_contact_model) = kinetic +
 // elastic (contacts and bonds) + dissipated (contact damping, friction, rolling, bond damping) + the elastic energy
-// released by broken bonds; energy_balance_error() is the relative residual.
+// released by broken bonds; energy_balance_error() is the relative residual. The contact losses are the work the
+// dissipative forces did with the mid-step velocities (forces/midpoint_work.hpp), what the scheme really removed.
 //
 // Cost per step: O(N) integration and list checks, O(contacts) and O(bonds) forces; O(N + bonds) per step with breaks.
 #pragma once
@@ -124,7 +125,6 @@ template <class Law = musen_hertz_mindlin>
 class uniaxial_compression {
 public:
     using history = history_of<Law>;
-    static constexpr bool has_rolling = !is_none_v<typename Law::rolling_type>;
 
     uniaxial_compression(const sphere_packing& spheres, const bond_set& bonds, const compression_params& params,
                          Law law = {})
@@ -158,7 +158,6 @@ public:
             bond_volume_.push_back(b.volume);
         }
         broken_flag_.assign(bonds.size(), 0);
-        if constexpr (has_rolling) rolling_torque_.assign(spheres.size(), vec3::Zero());
         dt_ = params_.dt_fraction * rayleigh_time(params_.particle, r_min);
         integrator_ = leapfrog(dt_);
         samples_.push_back(compression_sample{});
@@ -172,11 +171,10 @@ public:
         const double time_before = integrator_.time(), work_before = wall_work();
         const double kick = integrator_.steps() == 0 ? 0.5 * dt_ : dt_;
         agglo::contact_energy step_energy;
-        if constexpr (has_rolling)
-            std::fill(rolling_torque_.begin(), rolling_torque_.end(), vec3::Zero());
+        dissipative_.reset(state_.size());
         integrator_.step(state_, [&](particle_state<true>& s) {
             contact_options options{dt_};
-            if constexpr (has_rolling) options.rolling_torques = rolling_torque_;
+            options.dissipative = &dissipative_;
             const auto between = accumulate_contact_forces(s, law_, pairs_, materials_, options);
             const auto on_walls =
                 accumulate_wall_forces(s, law_, std::span<plane_wall>(walls_), wall_contacts_, materials_, options);
@@ -190,11 +188,12 @@ public:
             }
             any_break = !bonded.broken.empty();
         });
-        if constexpr (has_rolling) {
-            // Rolling losses from the work the torques really did in this step (see rolling_work_midpoint).
-            const double work = rolling_work_midpoint(state_, rolling_torque_, dt_, kick);
-            step_energy.rolling_loss = -work - (step_energy.rolling_elastic - energy_.rolling_elastic);
-        }
+        // The losses the dissipative forces really caused in this step (forces/midpoint_work.hpp).
+        const midpoint_losses losses = contact_losses_midpoint(state_, dissipative_, dt_, kick,
+                                                               step_energy.rolling_elastic - energy_.rolling_elastic);
+        step_energy.damping_loss = losses.damping;
+        step_energy.friction_loss = losses.slip;
+        step_energy.rolling_loss = losses.rolling;
         energy_.add_step(step_energy);
         for (plane_wall& w : walls_) w.advance(dt_);
         if (any_break && params_.bonded_contacts == bonded_contact_model::excluded) book_contact_activation();
@@ -445,7 +444,7 @@ private:
     bond_state bonds_;
     std::vector<double> bond_radius_, bond_volume_;
     std::vector<std::uint8_t> broken_flag_;
-    std::vector<vec3> rolling_torque_;  // per particle, this step's rolling-resistance torques
+    dissipative_contact_terms dissipative_;  // this step's dissipative contact forces, per particle
     std::size_t broken_count_ = 0;
     leapfrog integrator_{1.0};
     double dt_ = 0.0;

@@ -15,7 +15,9 @@
 //
 // Energy (returned per call, per step): the elastic energy stored in the contacts now (normal (8/15) E* sqrt(R*)
 // delta^(5/2), tangential and rolling springs) and what damping, sliding and rolling resistance dissipated in this
-// step (power x dt). contact_energy_totals adds the steps up. Walls also record their force and work.
+// step (power x dt, with the half-step-old velocities the law sees; contact_options::dissipative collects what
+// forces/midpoint_work.hpp needs for the exact account). contact_energy_totals adds the steps up. Walls also record
+// their force and work.
 //
 // Two passes over the pair list: the first streams through the non-excluded candidates computing distances only and
 // collects the touching ones without a branch on the outcome; the second evaluates the law on those, in list order on
@@ -38,6 +40,7 @@
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/vec.hpp"
+#include "agglo/forces/midpoint_work.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/walls/plane_wall.hpp"
 
@@ -52,10 +55,9 @@ struct contact_options {
     double dt = 0.0;  // time step, s, > 0: springs advance by v dt and losses are power x dt
     // Material of each particle (ids into the material_table); empty: every particle is material 0.
     std::span<const material_id> material_ids{};
-    // When not empty (one per particle), the rolling-resistance torques are also added here, so that their work can
-    // be taken with the mid-step spin after the kick (rolling_work_midpoint): the booked rolling_loss uses the
-    // half-step-old spin, which misjudges a constant torque whose particle's spin flips sign within a step.
-    std::span<vec3> rolling_torques{};
+    // When set (sized for the particles and emptied each step), the dissipative parts of every contact are also
+    // added there, so that their work can be taken with the mid-step velocities (forces/midpoint_work.hpp).
+    dissipative_contact_terms* dissipative = nullptr;
 };
 
 // Energy terms of one step, J.
@@ -113,10 +115,10 @@ inline void check_contact_options(const contact_options& options, std::size_t pa
         throw invalid_parameter("material_ids", static_cast<double>(options.material_ids.size()),
                                 "empty or one id per particle (" +
                                     detail::format_number(static_cast<double>(particles)) + ")");
-    if (!options.rolling_torques.empty() && options.rolling_torques.size() != particles)
-        throw invalid_parameter("rolling_torques", static_cast<double>(options.rolling_torques.size()),
-                                "empty or one per particle (" + detail::format_number(static_cast<double>(particles)) +
-                                    ")");
+    if (options.dissipative != nullptr && options.dissipative->size() != particles)
+        throw invalid_parameter("dissipative", static_cast<double>(options.dissipative->size()),
+                                "one entry per particle (" + detail::format_number(static_cast<double>(particles)) +
+                                    "): call reset(particles) first");
     for (material_id id : options.material_ids)
         if (id >= materials.size())
             throw invalid_parameter("material id", static_cast<double>(id),
@@ -130,6 +132,15 @@ inline void add_energy(contact_energy& e, const contact_result& r) noexcept {
     e.damping_loss += r.damping_loss;
     e.friction_loss += r.friction_loss;
     e.rolling_loss += r.rolling_loss;
+}
+
+// A contact that separates leaves the energy of its springs behind: booked as dissipated (contact_law.hpp).
+template <class Law, class History>
+void book_separation(const History& h, contact_energy& e, const contact_options& options) noexcept {
+    const double tangential = Law::tangential_energy_in(h), rolling = Law::rolling_energy_in(h);
+    e.damping_loss += tangential;
+    e.rolling_loss += rolling;
+    if (options.dissipative != nullptr) options.dissipative->damping_energy_change -= tangential;
 }
 
 template <class Law, class History>
@@ -169,6 +180,7 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
     touching.resize(active.size());
     std::uint8_t* const flags = access::flags(pairs);
 
+    contact_forces_result out;
     // First pass: distances only, no branch on the outcome (touching or not is close to a coin toss in a dense
     // packing); the touching pairs' list indices are collected in list order.
     std::size_t touching_count = 0;
@@ -186,13 +198,13 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
         if constexpr (Law::has_history) {
             // Only a pair that was touching holds history to reset: rare, so this branch predicts well.
             if (!in_touch && (flags[k] & access::contact_flag) != 0) {
+                detail::book_separation<Law>(pairs.history(k), out.energy, options);
                 pairs.history(k) = History{};
                 flags[k] = static_cast<std::uint8_t>(flags[k] & ~access::contact_flag);
             }
         }
     }
 
-    contact_forces_result out;
     const std::span<const index_pair> list = pairs.pairs();
     for (std::size_t t = 0; t < touching_count; ++t) {
         const std::uint32_t k = touching[t];
@@ -229,11 +241,8 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
             auto torque = state.torques();
             torque[i] += r.torque_i;
             torque[j] += r.torque_j;
-            if (!options.rolling_torques.empty()) {
-                options.rolling_torques[i] += r.rolling_torque_i;
-                options.rolling_torques[j] += r.rolling_torque_j;
-            }
         }
+        if (options.dissipative != nullptr) options.dissipative->add_pair(i, j, r, kin);
         detail::add_energy(out.energy, r);
         ++out.contacts;
     }
@@ -275,7 +284,10 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
             const std::uint32_t i = near[k];
             const double overlap = static_cast<double>(radius[i]) - wall.signed_distance(x[i]);
             if (overlap <= -reach) {
-                if constexpr (Law::has_history) contacts.history(w, k) = History{};
+                if constexpr (Law::has_history) {
+                    detail::book_separation<Law>(contacts.history(w, k), out.energy, options);
+                    contacts.history(w, k) = History{};
+                }
                 continue;
             }
             if (inverse_mass[i] == 0.0) continue;  // a fixed particle cannot be moved by the wall
@@ -302,32 +314,14 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
             if constexpr (rotation) {
                 auto torque = state.torques();
                 torque[i] += r.torque_i;
-                if (!options.rolling_torques.empty()) options.rolling_torques[i] += r.rolling_torque_i;
             }
+            if (options.dissipative != nullptr) options.dissipative->add_wall(i, r, kin, wall.velocity());
             detail::add_energy(out.energy, r);
             ++out.contacts;
         }
         wall.record_step(on_particles, dt);
     }
     return out;
-}
-
-// Work done on the particles by the rolling torques collected in `rolling_torques` over the step just integrated,
-// with the mid-step spin w(t) = w(t + dt/2) - (kick / 2) M_total / I (the torques are still in the state after
-// leapfrog::step, and `kick` is the step's kick, dt or dt/2 for the first one). This is the energy the leapfrog
-// scheme really exchanges with these torques: the kinetic energy of rotation changes by exactly the sum of
-// M . w(t) dt over all torques. Negative for resistance. Cost: O(N).
-template <RotationalState S>
-[[nodiscard]] double rolling_work_midpoint(S& state, std::span<const vec3> rolling_torques, double dt, double kick) {
-    auto w = state.angular_velocities();
-    auto t = state.torques();
-    auto inverse_inertia = state.inverse_inertias();
-    double work = 0.0;
-    for (std::size_t i = 0; i < rolling_torques.size(); ++i) {
-        const vec3 mid_spin = vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i]);
-        work += rolling_torques[i].dot(mid_spin);
-    }
-    return work * dt;
 }
 
 }  // namespace agglo

@@ -79,6 +79,8 @@ struct mindlin_tangential {
         r.energy = 0.5 * in.stiffness * xi.squaredNorm();
         const double loss = -force.dot(k.tangential_velocity) * dt - (r.energy - h.energy);
         (sliding ? r.slip_loss : r.damping_loss) = loss;
+        r.energy_change = r.energy - h.energy;
+        r.sliding = sliding;
         h.energy = r.energy;
         r.force = force;
         return r;

@@ -1,0 +1,121 @@
+// The energy the contact dashpots, sliding friction and rolling resistance really took from the particles in one
+// leapfrog step: the work of those forces taken with the mid-step velocities v(t) = v(t + dt/2) - (kick/2) F / m
+// (and the spins likewise), after the kick.
+//
+// Why: a contact law books its losses with the velocities it sees, the half-step-old v(t - dt/2). Leapfrog changes
+// the kinetic energy by exactly F . v(t) dt for every force, so when a velocity flips sign from one step to the next
+// (MUSEN's constant rolling torque makes slowly turning particles' spins do so, and the tangential dashpots follow)
+// the booked loss c |v(t - dt/2)|^2 dt is large while the energy really removed, c v(t - dt/2) . v(t) dt, is close
+// to zero: in the paper's full compressions the booked dissipation exceeded the wall work by 39 to 112 %.
+//
+// How: the contact drivers add the dissipative parts of every contact's force and torques to per-particle sums
+// (dissipative_contact_terms, handed to them through contact_options), split as
+//     damping   normal dashpot, and the whole tangential force of sticking contacts (spring and dashpot)
+//     slip      the tangential force of sliding contacts
+//     rolling   rolling-resistance torques
+// and contact_losses_midpoint() turns the sums into losses: loss = -(sum F . v(t) + M . w(t)) dt + (the same forces
+// at wall contacts) . v_wall dt - (the change of the tangential springs' energy). A tangential spring's own force is
+// not dissipative, which is why the spring energy change of the contacts in each group is taken off.
+// Cost: O(contacts) additions in the drivers, O(N) per step here.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <vector>
+
+#include "agglo/contact/contact_law.hpp"
+#include "agglo/contact/kinematics.hpp"
+#include "agglo/core/concepts.hpp"
+#include "agglo/core/vec.hpp"
+
+namespace agglo {
+
+struct dissipative_contact_terms {
+    std::vector<vec3> damping_force, damping_torque;  // N, N m per particle
+    std::vector<vec3> slip_force, slip_torque;
+    std::vector<vec3> rolling_torque;
+    double damping_energy_change = 0.0, slip_energy_change = 0.0;  // tangential springs of the group, J
+    double damping_wall_power = 0.0, slip_wall_power = 0.0;        // sum of F . v_wall at wall contacts, W
+
+    // Empties the sums for a new step, sized for `particles`.
+    void reset(std::size_t particles) {
+        for (auto* field : {&damping_force, &damping_torque, &slip_force, &slip_torque, &rolling_torque}) {
+            field->resize(particles);
+            std::fill(field->begin(), field->end(), vec3::Zero());
+        }
+        damping_energy_change = slip_energy_change = 0.0;
+        damping_wall_power = slip_wall_power = 0.0;
+    }
+
+    [[nodiscard]] std::size_t size() const noexcept { return damping_force.size(); }
+
+    // A particle-particle contact: r.force acts on i, its opposite on j.
+    void add_pair(std::size_t i, std::size_t j, const contact_result& r, const contact_kinematics& k) noexcept {
+        const vec3 moment = k.normal.cross(r.tangential_force);
+        std::vector<vec3>& force = r.sliding ? slip_force : damping_force;
+        std::vector<vec3>& torque = r.sliding ? slip_torque : damping_torque;
+        force[i] += r.tangential_force;
+        force[j] -= r.tangential_force;
+        torque[i] -= k.lever_i * moment;
+        torque[j] -= k.lever_j * moment;
+        damping_force[i] += r.normal_damping_force;
+        damping_force[j] -= r.normal_damping_force;
+        (r.sliding ? slip_energy_change : damping_energy_change) += r.tangential_energy_change;
+        rolling_torque[i] += r.rolling_torque_i;
+        rolling_torque[j] += r.rolling_torque_j;
+    }
+
+    // A contact of particle i with a wall moving at wall_velocity.
+    void add_wall(std::size_t i, const contact_result& r, const contact_kinematics& k,
+                  const vec3& wall_velocity) noexcept {
+        const vec3 moment = k.normal.cross(r.tangential_force);
+        if (r.sliding) {
+            slip_force[i] += r.tangential_force;
+            slip_torque[i] -= k.lever_i * moment;
+            slip_energy_change += r.tangential_energy_change;
+            slip_wall_power += r.tangential_force.dot(wall_velocity);
+        } else {
+            damping_force[i] += r.tangential_force;
+            damping_torque[i] -= k.lever_i * moment;
+            damping_energy_change += r.tangential_energy_change;
+            damping_wall_power += r.tangential_force.dot(wall_velocity);
+        }
+        damping_force[i] += r.normal_damping_force;
+        damping_wall_power += r.normal_damping_force.dot(wall_velocity);
+        rolling_torque[i] += r.rolling_torque_i;
+    }
+};
+
+// Losses of one step, J (positive when energy is dissipated).
+struct midpoint_losses {
+    double damping = 0.0;
+    double slip = 0.0;
+    double rolling = 0.0;
+};
+
+// Call after leapfrog::step with the forces and torques of the step still in the state; `kick` is the step's kick
+// (dt, or dt / 2 for the first step) and rolling_energy_change the change of the rolling springs' stored energy.
+template <RotationalState S>
+[[nodiscard]] midpoint_losses contact_losses_midpoint(S& state, const dissipative_contact_terms& terms, double dt,
+                                                      double kick, double rolling_energy_change = 0.0) {
+    auto v = state.velocities();
+    auto w = state.angular_velocities();
+    auto f = state.forces();
+    auto t = state.torques();
+    auto inverse_mass = state.inverse_masses();
+    auto inverse_inertia = state.inverse_inertias();
+    double damping = 0.0, slip = 0.0, rolling = 0.0;
+    for (std::size_t i = 0; i < terms.size(); ++i) {
+        const vec3 velocity = vec3(v[i]) - (0.5 * kick * inverse_mass[i]) * vec3(f[i]);
+        const vec3 spin = vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i]);
+        damping += terms.damping_force[i].dot(velocity) + terms.damping_torque[i].dot(spin);
+        slip += terms.slip_force[i].dot(velocity) + terms.slip_torque[i].dot(spin);
+        rolling += terms.rolling_torque[i].dot(spin);
+    }
+    // The kinetic energy changes by F . v(t) x kick exactly; the walls move by v_wall dt.
+    return {terms.damping_wall_power * dt - damping * kick - terms.damping_energy_change,
+            terms.slip_wall_power * dt - slip * kick - terms.slip_energy_change,
+            -rolling * kick - rolling_energy_change};
+}
+
+}  // namespace agglo
