@@ -19,6 +19,7 @@
 
 #include "common/cli.hpp"
 #include "common/compression_options.hpp"
+#include "common/compression_outputs.hpp"
 
 namespace fs = std::filesystem;
 
@@ -36,9 +37,6 @@ struct options {
     std::string fingerprint;  // the options that define the run, so a resume cannot mix two runs
 };
 
-std::string criterion_name(agglo::bond_break_criterion c) {
-    return c == agglo::bond_break_criterion::tensile ? "tensile" : "shear";
-}
 
 template <class Run>
 void save_snapshot(const Run& run, const fs::path& dir, std::size_t index,
@@ -67,49 +65,11 @@ void save_snapshot(const Run& run, const fs::path& dir, std::size_t index,
     agglo::io::save_vtk_series(dir / "snapshots.vtk.series", series);
 }
 
-template <class Run>
-void write_results(const Run& run, const options& o, double runtime_s) {
-    const auto& samples = run.samples();
-    agglo::io::csv_writer fd({"time_s", "displacement_m", "force_N", "force_lower_N", "wall_work_J", "kinetic_energy_J",
-                              "broken_bonds"});
-    for (const auto& s : samples)
-        fd.row(s.time, s.displacement, s.force, s.force_lower, s.wall_work, s.kinetic_energy, s.broken_bonds);
-    fd.save(o.out / "force_displacement.csv");
-
-    agglo::io::csv_writer br({"time_s", "bond", "i", "j", "criterion"});
-    for (const auto& b : run.breaks()) br.row(b.time, b.bond, b.i, b.j, criterion_name(b.criterion));
-    br.save(o.out / "breaks.csv");
-
-    const auto& b = run.breakage();
-    agglo::io::json_object j;
-    agglo::io::visit_breakage_fields(run, [&](std::string_view name, auto value) { j.add(name, value); });
-    j.add("n_particles", static_cast<std::uint64_t>(run.state().size()))
-        .add("n_bonds", static_cast<std::uint64_t>(run.initial_bonds()))
-        .add("stopped_by", run.params().stop_after_break && b.detected ? "stop_after_break" : "max_deformation")
-        .add("runtime_s", runtime_s)
-        .add("particle_steps_per_s", static_cast<double>(run.state().size()) * static_cast<double>(run.steps()) / runtime_s)
-        .add("contact_activation_energy_J", run.contact_activation_energy())
-        .add("contact_law", o.choice.rolling == "constant" ? "hertz-mindlin, constant rolling torque (MUSEN)"
-                            : o.choice.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
-                                                            : "hertz-mindlin, no rolling resistance")
-        .add("bonded_contacts", o.choice.bonded_contacts)
-        .add("wall_speed_m_per_s", run.params().wall_speed)
-        .add("dt_fraction", run.params().dt_fraction)
-        .add("mixing_ratio", o.in.empty() ? o.mixing_ratio : std::nan(""))
-        .add("seed", o.seed);
-    agglo::io::write_file_atomically(o.out / "breakage.json", j.str() + "\n");
-
-    std::vector<double> u, f;
-    for (const auto& s : samples) {
-        u.push_back(1e3 * s.displacement);
-        f.push_back(s.force);
-    }
-    agglo::io::figure fig;
-    auto& p = fig.at(0, 0);
-    p.title("Uniaxial compression").x_label("displacement / mm").y_label("force / N");
-    p.line(u, f, "upper wall");
-    if (b.detected) p.annotate(1e3 * b.displacement, b.force_at_break, "primary breakage");
-    fig.save(o.out / "force_displacement.png");
+agglo::cli::compression_run_info run_info(const options& o) {
+    return {o.choice.rolling == "constant"         ? "hertz-mindlin, constant rolling torque (MUSEN)"
+            : o.choice.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
+                                                   : "hertz-mindlin, no rolling resistance",
+            o.choice.bonded_contacts, o.in.empty() ? o.mixing_ratio : std::nan(""), o.seed};
 }
 
 template <class Law>
@@ -183,7 +143,7 @@ int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds,
     if (tty && !o.quiet) fmt::print(stderr, "\n");
     const double runtime =
         earlier_runtime + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    write_results(run, o, runtime);
+    agglo::cli::write_compression_results(run, o.out, runtime, run_info(o));
     if (o.checkpoint_interval > 0) save_checkpoint();
     if (!o.quiet) {
         const auto& b = run.breakage();

@@ -4,6 +4,8 @@
 #include <agglo/io/atomic_file.hpp>
 #include <agglo/io/plot.hpp>
 #include <agglo/verification/report.hpp>
+#include <agglo/microstructure/stochastic_agglomerate.hpp>
+#include <agglo/verification/compression_work_precision.hpp>
 #include <agglo/verification/suite.hpp>
 
 #include <chrono>
@@ -17,6 +19,7 @@
 #include <fmt/format.h>
 
 #include "common/cli.hpp"
+#include "common/compression_outputs.hpp"
 
 namespace {
 
@@ -149,6 +152,119 @@ void plot_stability(const std::vector<ver::data_table>& tables, const std::files
     fig.save(file);
 }
 
+struct compression_sweep {
+    double mixing_ratio = 0.5;
+    std::uint64_t seed = 1;
+    std::vector<ver::compression_setting> settings = ver::standard_compression_settings();
+    std::vector<ver::compression_outcome> outcomes;
+};
+
+// One compression per setting, each kept in DIR/compression/LABEL as agglo-compress writes it; a setting whose
+// folder holds a finished run of the same agglomerate and setting is read back instead of run again.
+ver::check_report run_compression_sweep(compression_sweep& sweep, const std::filesystem::path& out, bool quiet) {
+    agglo::agglomerate_params params;
+    params.mixing_ratio = sweep.mixing_ratio;
+    const agglo::stochastic_agglomerate agglomerate = agglo::generate_agglomerate(params, sweep.seed);
+    agglo::compression_params base;
+    base.stop_after_break = true;
+    double volume = 0.0;
+    for (double r : agglomerate.spheres.radii) volume += agglo::sphere_volume(r);
+    sweep.outcomes.clear();
+    for (const auto& setting : sweep.settings) {
+        const agglo::compression_params c = ver::apply_setting(base, setting);
+        const std::filesystem::path dir = out / "compression" / setting.label;
+        std::optional<ver::compression_outcome> kept = agglo::cli::read_compression_outcome(dir);
+        if (kept) {
+            const auto fields = agglo::io::parse_flat_json(agglo::io::read_file(dir / "breakage.json"));
+            const auto same = [&](const char* key, double expected) {
+                const auto it = fields.find(key);
+                const double* v = it == fields.end() ? nullptr : std::get_if<double>(&it->second);
+                return v != nullptr && std::abs(*v - expected) <= 1e-9 * std::abs(expected);
+            };
+            if (!same("dt_fraction", c.dt_fraction) || !same("wall_speed_m_per_s", c.wall_speed) ||
+                !same("agglomerate_mass_kg", c.particle.density * volume) ||
+                !same("mixing_ratio", sweep.mixing_ratio) || !same("seed", static_cast<double>(sweep.seed)))
+                throw agglo::error(dir.string() + " holds a run of another agglomerate or setting: remove it or "
+                                   "choose another --out");
+            if (!quiet) std::printf("compression %-8s kept from %s\n", setting.label.c_str(), dir.string().c_str());
+            sweep.outcomes.push_back(*kept);
+            continue;
+        }
+        const auto start = std::chrono::steady_clock::now();
+        agglo::uniaxial_compression<> run(agglomerate.spheres, agglomerate.bonds, c);
+        run.run();
+        const double runtime = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::filesystem::create_directories(dir);
+        agglo::cli::write_compression_results(
+            run, dir, runtime,
+            {"hertz-mindlin, constant rolling torque (MUSEN)", "parallel", sweep.mixing_ratio, sweep.seed});
+        sweep.outcomes.push_back(*agglo::cli::read_compression_outcome(dir));
+        if (!quiet)
+            std::printf("compression %-8s %.3g steps in %.1f s\n", setting.label.c_str(),
+                        static_cast<double>(run.steps()), runtime);
+    }
+    return ver::compression_work_precision(sweep.settings, sweep.outcomes);
+}
+
+void plot_compression(const std::vector<ver::data_table>& tables, const std::filesystem::path& file) {
+    const auto* t = find_table(tables, "work_precision_compression");
+    if (t == nullptr) return;
+    agglo::io::figure fig(1, 3);
+    const auto runtime = log10_of(t->column("runtime_s"));
+    const auto dt = t->column("dt_fraction"), v = t->column("wall_speed_m_per_s"), rho = t->column("density_scale");
+    int col = 0;
+    for (const auto& [column, title] : {std::pair{"curve_error", "Force curve before breakage"},
+                                        std::pair{"max_force_error", "Maximum force"},
+                                        std::pair{"breakage_energy_error", "Breakage energy"}}) {
+        auto& p = fig.at(0, col++);
+        p.title(title).x_label("log10(run time / s)").y_label("log10(relative error)");
+        const auto error = log10_of(t->column(column));
+        // One series per knob, each through the reference (row 0).
+        const auto series = [&](const char* name, auto&& member) {
+            std::vector<double> x, y;
+            for (std::size_t k = 0; k < error.size(); ++k)
+                if (k == 0 || member(k)) {
+                    x.push_back(runtime[k]);
+                    y.push_back(std::isfinite(error[k]) ? error[k] : std::log10(1e-6));
+                }
+            p.line(x, y, name);
+            p.scatter(x, y);
+        };
+        series("time step / T_R", [&](std::size_t k) { return dt[k] != dt[0]; });
+        series("wall speed", [&](std::size_t k) { return v[k] != v[0]; });
+        series("density scaling", [&](std::size_t k) { return rho[k] != rho[0]; });
+        const double lo = *std::min_element(runtime.begin(), runtime.end());
+        const double hi = *std::max_element(runtime.begin(), runtime.end());
+        const std::vector<double> bound_x{lo, hi}, bound_y{-2.0, -2.0};
+        p.line(bound_x, bound_y, "1 %", {.colour = agglo::io::rgb8{150, 150, 150}});
+    }
+    fig.save(file);
+}
+
+std::string compression_summary(const compression_sweep& sweep) {
+    if (sweep.outcomes.empty()) return {};
+    std::string s = fmt::format(
+        "\n## Compression: run time against error\n\nAgglomerate a = {}, seed {}; the reference is setting `{}`; "
+        "errors relative to it (work_precision_compression.csv).\n\n| setting | dt / T_R | wall speed / (m/s) | "
+        "density x | particle-steps | run time / s | curve | max force | breakage energy | deformation at "
+        "break |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        sweep.mixing_ratio, sweep.seed, sweep.settings.front().label);
+    for (std::size_t k = 0; k < sweep.settings.size(); ++k) {
+        const auto& c = sweep.outcomes[k];
+        const ver::compression_errors e = ver::compression_error(c, sweep.outcomes.front());
+        s += fmt::format("| {} | {} | {} | {} | {:.3g} | {:.1f} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n",
+                         sweep.settings[k].label, sweep.settings[k].dt_fraction, sweep.settings[k].wall_speed,
+                         sweep.settings[k].density_scale, c.steps * c.particles, c.runtime_s, e.curve, e.max_force,
+                         e.breakage_energy, e.deformation);
+    }
+    const std::size_t best = ver::recommended_setting(sweep.outcomes);
+    s += fmt::format("\nRecommended: `{}`, the fastest setting with the curve, maximum force and breakage energy "
+                     "within 1 % of the reference ({:.1f} times fewer particle-steps).\n",
+                     sweep.settings[best].label,
+                     sweep.outcomes.front().steps / sweep.outcomes[best].steps);
+    return s;
+}
+
 std::string markdown_summary(const std::vector<std::pair<ver::check_group, ver::check_report>>& results,
                              const std::map<std::string, double>& seconds, const std::vector<std::string>& figures,
                              bool long_runs, double total_seconds) {
@@ -203,8 +319,9 @@ std::string markdown_summary(const std::vector<std::pair<ver::check_group, ver::
 
 int main(int argc, char** argv) {
     std::filesystem::path out = "verify-out";
-    bool long_runs = false, quiet = false;
+    bool long_runs = false, quiet = false, compression = false;
     std::string only;
+    compression_sweep sweep;
     ver::suite_options options;
     agglo::cli::parser cli("agglo-verify",
                            "Runs agglo's verification suite: Chung & Ooi (2011) impacts, bonds against beam theory,\n"
@@ -214,8 +331,14 @@ int main(int argc, char** argv) {
     cli.option("--out", "DIR", "output folder (created)", &out);
     cli.flag("--long", "also the long runs: 1e6-step energy drift and fine work-precision sweeps (minutes)",
              &long_runs);
-    cli.option("--only", "GROUP", "run one group: chung_ooi, bonds, integrator, stability, stress, work_precision",
-               &only);
+    cli.option("--only", "GROUP",
+               "run one group: chung_ooi, bonds, integrator, stability, stress, work_precision, compression", &only);
+    cli.flag("--compression",
+             "also the compression sweep: one paper agglomerate at 10 settings of time step, wall speed and density "
+             "(an hour on one core; each finished run is kept in DIR/compression and not run again)",
+             &compression);
+    cli.option("--compression-mixing-ratio", "A", "mixing ratio of the swept agglomerate, [0, 1]", &sweep.mixing_ratio);
+    cli.option("--compression-seed", "N", "seed of the swept agglomerate", &sweep.seed);
     cli.option("--steps-per-contact", "N", "Chung & Ooi: contact time / dt, >= 20", &options.steps_per_contact);
     cli.option("--energy-steps", "N", "steps of the energy-drift run (--long: at least 1e6)", &options.energy_steps);
     cli.flag("--quiet", "print only the final line", &quiet);
@@ -225,7 +348,13 @@ int main(int argc, char** argv) {
         agglo::require_closed("steps-per-contact", options.steps_per_contact, 20.0, 1e7);
         if (options.energy_steps < 20)
             throw agglo::invalid_parameter("energy-steps", static_cast<double>(options.energy_steps), "[20, inf)");
+        agglo::require_closed("compression-mixing-ratio", sweep.mixing_ratio, 0.0, 1.0);
         std::vector<ver::check_group> groups = ver::standard_check_groups();
+        if (compression || only == "compression")
+            groups.push_back({"compression",
+                              "run time against error of a paper agglomerate's compression (time step, wall speed, "
+                              "density scaling)",
+                              [&](const ver::suite_options&) { return run_compression_sweep(sweep, out, quiet); }});
         if (!only.empty()) {
             std::vector<ver::check_group> chosen;
             std::string names;
@@ -269,8 +398,10 @@ int main(int argc, char** argv) {
         figure("energy_drift.png", plot_energy, has("energy_drift"));
         figure("stability.png", plot_stability, has("stability_limits"));
         figure("work_precision.png", plot_work_precision, has("work_precision_contact"));
+        figure("work_precision_compression.png", plot_compression, has("work_precision_compression"));
         agglo::io::write_file_atomically(out / "summary.md",
-                                         markdown_summary(results, seconds, figures, long_runs, total));
+                                         markdown_summary(results, seconds, figures, long_runs, total) +
+                                             compression_summary(sweep));
         std::size_t failures = 0;
         for (const auto& c : all_records) failures += c.pass ? 0 : 1;
         if (!quiet)

@@ -189,3 +189,26 @@ TEST_CASE("compression: a run resumed from a checkpoint continues exactly as the
     agglo::uniaxial_compression<> truncated(agg.spheres, agg.bonds, params);
     CHECK_THROWS_AS(truncated.restore(std::string_view(saved).substr(0, saved.size() / 2)), agglo::error);
 }
+
+TEST_CASE("compression: a time step past the stability limit stops the run with the cause and a smaller step") {
+    // A binder 1000 times stiffer than the paper's puts the bonds' critical step near a third of the Rayleigh time
+    // (2 sqrt(m / k), k = E_b A / L); dt = T_R then lets the bond modes grow geometrically. The guard must stop the
+    // run before anything non-finite reaches the outputs, and say so.
+    auto params = fast_params();
+    params.binder.youngs_modulus *= 1000.0;
+    params.dt_fraction = 1.0;
+    agglo::uniaxial_compression<agglo::musen_hertz_mindlin> run(small_agglomerate().spheres, small_agglomerate().bonds,
+                                                                 params);
+    CHECK_THROWS_AS(run.run(), agglo::numerical_instability);
+    try {
+        agglo::uniaxial_compression<agglo::musen_hertz_mindlin> again(small_agglomerate().spheres,
+                                                                       small_agglomerate().bonds, params);
+        again.run();
+    } catch (const agglo::numerical_instability& e) {
+        CHECK_THAT(e.what(), Catch::Contains("numerical instability") && Catch::Contains("try 0.25"));
+    }
+    for (const auto& s : run.samples()) {
+        CHECK(std::isfinite(s.force));
+        CHECK(std::isfinite(s.kinetic_energy));
+    }
+}

@@ -46,6 +46,7 @@
 #include "agglo/fragments/breakage_measures.hpp"
 #include "agglo/fragments/fragments.hpp"
 #include "agglo/integrate/leapfrog.hpp"
+#include "agglo/integrate/stability_guard.hpp"
 #include "agglo/integrate/timestep.hpp"
 #include "agglo/io/binary_archive.hpp"
 #include "agglo/spatial/pair_list.hpp"
@@ -204,6 +205,7 @@ public:
             max_force_ = std::max(max_force_, upper_force());
             if (any_break) detect_breakage(time_before, work_before);
         }
+        if (integrator_.steps() % guard_interval == 0) check_stability();
         if (integrator_.time() + 0.5 * dt_ >= next_output_) {
             record_sample();
             next_output_ += params_.output_interval;
@@ -225,7 +227,6 @@ public:
             step();
             if (samples_.size() != seen) {
                 seen = samples_.size();
-                check_finite();
                 progress(*this);
             }
         }
@@ -422,15 +423,22 @@ private:
                             kinetic_energy(), broken_count_});
     }
 
-    void check_finite() const {
-        const auto x = state_.positions();
-        const auto v = state_.velocities();
-        for (std::size_t i = 0; i < state_.size(); ++i)
-            if (!x[i].allFinite() || !v[i].allFinite())
-                throw numerical_instability("uniaxial compression: particle " + std::to_string(i) +
-                                            " has a non-finite position or velocity at step " +
-                                            std::to_string(integrator_.steps()) +
-                                            "; the time step is too large for these materials: lower dt_fraction");
+    // A blow-up stops the run with the cause, never NaN in the outputs: every guard_interval steps the guard
+    // (integrate/stability_guard.hpp) checks for non-finite values, particles thrown far out and kinetic energy above
+    // ten times all the energy that entered. Cost: one pass over the particles per guard_interval steps.
+    static constexpr std::uint64_t guard_interval = 100;
+    void check_stability() const {
+        stability_guard_params p;
+        p.escape_radius = 100.0 * initial_height_;
+        p.escape_centre = vec3(0, 0, walls_[0].point().z() + 0.5 * initial_height_);
+        const double available = std::max(0.0, initial_stored_energy_ + wall_work() + activation_energy_);
+        try {
+            stability_guard(p).check(const_cast<particle_state<true>&>(state_), integrator_.steps(), dt_, available);
+        } catch (const numerical_instability& e) {
+            throw numerical_instability(std::string("uniaxial compression: ") + e.what() + "; in dt_fraction: " +
+                                        detail::format_number(params_.dt_fraction) + " now, try " +
+                                        detail::format_number(0.25 * params_.dt_fraction));
+        }
     }
 
     compression_params params_;

@@ -1,0 +1,208 @@
+// Run time against error for the paper's experiment: the uniaxial compression of one agglomerate
+// (experiments/uniaxial_compression.hpp) at settings that trade fidelity for speed, each compared with a reference
+// setting of the same agglomerate.
+//
+//   dt_fraction     time step / smallest Rayleigh time (the paper: 0.1)
+//   wall_speed      m/s (the paper: 0.02); fewer steps in proportion
+//   density_scale   particle density x this factor: dt grows as its square root at the same wall speed. Inertia
+//                   grows by the same factor, so this is the same trade as a faster wall (the dimensionless wall
+//                   speed is v sqrt(rho / E)); it is measured to show it.
+//
+// Errors against the reference (relative):
+//   curve             RMS over the reference's samples up to the earlier of the two breakages of
+//                     |F(u) - F_ref(u)| (F linearly interpolated in displacement u), over the reference's peak force
+//   max_force         of the largest force before the primary breakage
+//   breakage_energy   of the wall work up to the primary breakage (J: the per-mass value would also scale with the
+//                     density)
+//   deformation       of the deformation at the primary breakage
+// A setting that did not break counts as infinitely wrong in the breakage measures. The primary breakage is a
+// threshold event in a system whose trajectories diverge once bonds break, so the breakage measures of one
+// agglomerate scatter between any two settings; their bias is a question for a study of many agglomerates
+// (docs/benchmarks.md), the curve before breakage is the deterministic part.
+//
+// recommended_setting() picks the fastest setting whose curve, max_force and breakage_energy errors are below a
+// bound (1 %). Cost: the sum of the compressions (minutes to an hour at the paper's size).
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "agglo/core/error.hpp"
+#include "agglo/experiments/uniaxial_compression.hpp"
+#include "agglo/microstructure/stochastic_agglomerate.hpp"
+#include "agglo/verification/record.hpp"
+
+namespace agglo::verification {
+
+struct compression_setting {
+    std::string label;  // file-name safe, e.g. "dt0.2"
+    double dt_fraction = 0.1;
+    double wall_speed = 0.02;  // m/s
+    double density_scale = 1.0;
+
+    void validate() const {
+        if (label.empty()) throw invalid_parameter("label", "empty");
+        require_left_open("dt_fraction", dt_fraction, 0.0, 1.0);
+        require_positive("wall_speed", wall_speed);
+        require_positive("density_scale", density_scale);
+    }
+};
+
+// What one compression gave; all that the errors need, so that it can be stored and read back.
+struct compression_outcome {
+    std::vector<double> displacement;  // m, recorded samples
+    std::vector<double> force;         // N, on the upper wall
+    bool detected = false;             // primary breakage found
+    double breakage_displacement = std::numeric_limits<double>::quiet_NaN();  // m
+    double max_force = std::numeric_limits<double>::quiet_NaN();              // N, before the breakage
+    double breakage_energy = std::numeric_limits<double>::quiet_NaN();        // J, wall work up to the breakage
+    double initial_height = 0.0;                                              // m
+    double steps = 0.0;
+    double particles = 0.0;
+    double runtime_s = 0.0;  // wall time of the compression
+};
+
+// The paper's settings first (the reference unless told otherwise), then the time step, the wall speed and the
+// density, one at a time.
+[[nodiscard]] inline std::vector<compression_setting> standard_compression_settings() {
+    std::vector<compression_setting> s{{"paper", 0.1, 0.02, 1.0}};
+    for (double f : {0.2, 0.3, 0.5}) s.push_back({"dt" + agglo::detail::format_number(f), f, 0.02, 1.0});
+    for (double v : {0.05, 0.1, 0.2, 0.5}) s.push_back({"v" + agglo::detail::format_number(v), 0.1, v, 1.0});
+    for (double d : {10.0, 100.0}) s.push_back({"rho" + agglo::detail::format_number(d), 0.1, 0.02, d});
+    return s;
+}
+
+// `base` with the setting applied; the output interval follows the wall speed so that every setting samples the
+// curve at the same displacements.
+[[nodiscard]] inline compression_params apply_setting(compression_params base, const compression_setting& s) {
+    s.validate();
+    base.output_interval *= base.wall_speed / s.wall_speed;
+    base.dt_fraction = s.dt_fraction;
+    base.wall_speed = s.wall_speed;
+    base.particle.density *= s.density_scale;
+    return base;
+}
+
+template <class Law = musen_hertz_mindlin>
+[[nodiscard]] compression_outcome run_compression_setting(const stochastic_agglomerate& agglomerate,
+                                                          const compression_params& base,
+                                                          const compression_setting& setting) {
+    const auto start = std::chrono::steady_clock::now();
+    uniaxial_compression<Law> run(agglomerate.spheres, agglomerate.bonds, apply_setting(base, setting));
+    run.run();
+    compression_outcome out;
+    for (const compression_sample& s : run.samples()) {
+        out.displacement.push_back(s.displacement);
+        out.force.push_back(s.force);
+    }
+    const primary_breakage& b = run.breakage();
+    out.detected = b.detected;
+    if (b.detected) {
+        out.breakage_displacement = b.displacement;
+        out.max_force = b.max_force_before;
+        out.breakage_energy = b.wall_work;
+    }
+    out.initial_height = run.initial_height();
+    out.steps = static_cast<double>(run.steps());
+    out.particles = static_cast<double>(run.state().size());
+    out.runtime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
+}
+
+namespace detail {
+// F at displacement u by linear interpolation in a recorded curve (displacements increasing).
+inline double force_at(const compression_outcome& c, double u) {
+    const auto& x = c.displacement;
+    if (x.empty()) return std::numeric_limits<double>::quiet_NaN();
+    if (u <= x.front()) return c.force.front();
+    if (u >= x.back()) return c.force.back();
+    const auto k = static_cast<std::size_t>(std::upper_bound(x.begin(), x.end(), u) - x.begin());
+    const double t = (u - x[k - 1]) / (x[k] - x[k - 1]);
+    return c.force[k - 1] + t * (c.force[k] - c.force[k - 1]);
+}
+
+inline double relative_difference(double value, double reference) {
+    if (!std::isfinite(value) || !std::isfinite(reference) || reference == 0.0)
+        return std::numeric_limits<double>::infinity();
+    return std::abs(value - reference) / std::abs(reference);
+}
+}  // namespace detail
+
+struct compression_errors {
+    double curve = 0.0, max_force = 0.0, breakage_energy = 0.0, deformation = 0.0;
+};
+
+[[nodiscard]] inline compression_errors compression_error(const compression_outcome& c,
+                                                          const compression_outcome& reference) {
+    compression_errors e;
+    double peak = 0.0;
+    for (double f : reference.force) peak = std::max(peak, std::abs(f));
+    double end = reference.displacement.empty() ? 0.0 : reference.displacement.back();
+    if (reference.detected) end = std::min(end, reference.breakage_displacement);
+    if (c.detected) end = std::min(end, c.breakage_displacement);
+    if (!c.displacement.empty()) end = std::min(end, c.displacement.back());
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < reference.displacement.size() && reference.displacement[k] <= end; ++k) {
+        const double d = detail::force_at(c, reference.displacement[k]) - reference.force[k];
+        sum += d * d;
+        ++n;
+    }
+    e.curve = n > 0 && peak > 0.0 ? std::sqrt(sum / static_cast<double>(n)) / peak
+                                  : std::numeric_limits<double>::infinity();
+    e.max_force = detail::relative_difference(c.max_force, reference.max_force);
+    e.breakage_energy = detail::relative_difference(c.breakage_energy, reference.breakage_energy);
+    e.deformation = detail::relative_difference(c.breakage_displacement / c.initial_height,
+                                                reference.breakage_displacement / reference.initial_height);
+    return e;
+}
+
+// The work-precision table: one row per setting, errors against outcomes[reference].
+[[nodiscard]] inline check_report compression_work_precision(const std::vector<compression_setting>& settings,
+                                                             const std::vector<compression_outcome>& outcomes,
+                                                             std::size_t reference = 0) {
+    if (settings.size() != outcomes.size())
+        throw invalid_parameter("outcomes", static_cast<double>(outcomes.size()),
+                                "one per setting (" + agglo::detail::format_number(static_cast<double>(settings.size())) + ")");
+    if (reference >= settings.size())
+        throw invalid_parameter("reference", static_cast<double>(reference),
+                                "[0, " + agglo::detail::format_number(static_cast<double>(settings.size())) + ")");
+    check_report r;
+    data_table t{"work_precision_compression",
+                 {"setting", "dt_fraction", "wall_speed_m_per_s", "density_scale", "steps", "particle_steps",
+                  "runtime_s", "speed_up", "curve_error", "max_force_error", "breakage_energy_error",
+                  "deformation_error", "max_force_N", "breakage_energy_J", "deformation_at_break"},
+                 {}};
+    const compression_outcome& ref = outcomes[reference];
+    for (std::size_t k = 0; k < settings.size(); ++k) {
+        const compression_outcome& c = outcomes[k];
+        const compression_errors e = compression_error(c, ref);
+        t.add_row({static_cast<double>(k), settings[k].dt_fraction, settings[k].wall_speed, settings[k].density_scale,
+                   c.steps, c.steps * c.particles, c.runtime_s, ref.runtime_s / c.runtime_s, e.curve, e.max_force,
+                   e.breakage_energy, e.deformation, c.max_force, c.breakage_energy,
+                   c.breakage_displacement / c.initial_height});
+    }
+    r.tables.push_back(std::move(t));
+    return r;
+}
+
+// Index of the fastest setting (by particle-steps, which do not depend on the machine's load) whose curve,
+// max_force and breakage_energy errors are all below `bound`; the reference always qualifies.
+[[nodiscard]] inline std::size_t recommended_setting(const std::vector<compression_outcome>& outcomes,
+                                                     std::size_t reference = 0, double bound = 0.01) {
+    std::size_t best = reference;
+    for (std::size_t k = 0; k < outcomes.size(); ++k) {
+        const compression_errors e = compression_error(outcomes[k], outcomes[reference]);
+        if (e.curve < bound && e.max_force < bound && e.breakage_energy < bound &&
+            outcomes[k].steps * outcomes[k].particles < outcomes[best].steps * outcomes[best].particles)
+            best = k;
+    }
+    return best;
+}
+
+}  // namespace agglo::verification
