@@ -39,7 +39,7 @@ struct program_options {
     fs::path out = "agglo-study-out";
     std::uint64_t workers = 0, shard = 0, shards = 1;
     double checkpoint_interval = 60.0;
-    bool quick = false, quiet = false;
+    bool quick = false, fast = false, quiet = false;
     agglo::cli::compression_choices choice;
     std::uint64_t max_iterations = 0;
 };
@@ -60,6 +60,8 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints of a running compression",
                &o.checkpoint_interval);
     cli.flag("--quick", "a few small agglomerates in minutes (prints what it changes; explicit options win)", &o.quick);
+    cli.flag("--fast", "the paper's study with a faster wall, stopped after each breakage: about an hour on two "
+             "cores (prints what it changes; explicit options win)", &o.fast);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     cli.option("--agglomerate-radius", "M", "radius r of the agglomerates, m", &g.agglomerate_radius);
     cli.option("--large-radius", "M", "radius r1 of large particles, m", &g.large_radius);
@@ -118,12 +120,15 @@ std::optional<command> parse_command(int argc, char** argv) {
     );
     bind_options(cli, c.settings, c.o);
     if (!cli.parse(parsed_argc, args.data())) return std::nullopt;
-    std::vector<agglo::study::quick_change> quick;
-    if (c.o.quick) {
+    if (c.o.quick && c.o.fast) throw agglo::cli::usage_error("--quick and --fast: choose one preset");
+    std::vector<agglo::study::preset_change> preset;
+    const char* preset_name = c.o.quick ? "--quick" : "--fast";
+    if (c.o.quick || c.o.fast) {
         // The preset first, then the explicit options again, so that they win.
+        const bool quick = c.o.quick;
         c.settings = {};
         c.o = {};
-        quick = agglo::study::apply_quick(c.settings);
+        preset = quick ? agglo::study::apply_quick(c.settings) : agglo::study::apply_fast(c.settings);
         (void)cli.parse(parsed_argc, args.data());
     }
     if (c.merging) {
@@ -138,14 +143,16 @@ std::optional<command> parse_command(int argc, char** argv) {
     // Checked here, before any work, so that under MPI every rank refuses bad input alike.
     c.settings.validate();
     c.shard_size = agglo::study::shard_indices(c.settings.count, c.o.shard, c.o.shards).size();
-    if (c.o.quick) {
+    if (!preset.empty()) {
         std::string changed;
-        for (const auto& q : quick) {
-            if (!c.o.quiet) fmt::print("--quick: {} {} ({})\n", q.option, q.value, q.reason);
+        for (const auto& q : preset) {
+            if (!c.o.quiet) fmt::print("{}: {} {} ({})\n", preset_name, q.option, q.value, q.reason);
             changed += (changed.empty() ? "" : ", ") + q.option + " " + q.value;
         }
         std::fflush(stdout);
-        c.notes.push_back("--quick: " + changed + " (not the paper's settings: compare trends, not values)");
+        c.notes.push_back(std::string(preset_name) + ": " + changed +
+                          (c.o.quick ? " (not the paper's settings: compare trends, not values)"
+                                     : " (docs/benchmarks.md measures what it changes)"));
     }
     return c;
 }

@@ -257,11 +257,24 @@ std::string compression_summary(const compression_sweep& sweep) {
                          sweep.settings[k].density_scale, c.steps * c.particles, c.runtime_s, e.curve, e.max_force,
                          e.breakage_energy, e.deformation);
     }
-    const std::size_t best = ver::recommended_setting(sweep.outcomes);
-    s += fmt::format("\nRecommended: `{}`, the fastest setting with the curve, maximum force and breakage energy "
-                     "within 1 % of the reference ({:.1f} times fewer particle-steps).\n",
-                     sweep.settings[best].label,
-                     sweep.outcomes.front().steps / sweep.outcomes[best].steps);
+    const std::size_t strict = ver::recommended_setting(sweep.outcomes);
+    s += fmt::format("\nWithin 1 % of the reference in the curve, the maximum force and the breakage energy: `{}` is the "
+                     "fastest ({:.1f} times fewer particle-steps than the reference).\n",
+                     sweep.settings[strict].label, sweep.outcomes.front().steps / sweep.outcomes[strict].steps);
+    for (std::size_t k = 0; k < sweep.settings.size(); ++k)
+        if (sweep.settings[k].label == "perturbed") {
+            const ver::compression_errors floor = ver::compression_error(sweep.outcomes[k], sweep.outcomes.front());
+            s += fmt::format("\nNoise floor: the paper's settings with dt changed by one part in a million differ from "
+                             "the reference by {:.2e} in the curve, {:.2e} in the maximum force, {:.2e} in the breakage "
+                             "energy and {:.2e} in the deformation at break: trajectories diverge once bonds break, "
+                             "and one agglomerate cannot tell settings apart more finely than this.\n",
+                             floor.curve, floor.max_force, floor.breakage_energy, floor.deformation);
+            const std::size_t best = ver::recommended_setting(sweep.outcomes, 0, 0.01, floor);
+            s += fmt::format("Within 1 % or the noise floor: `{}` ({:.1f} times fewer particle-steps). Whether such a "
+                             "setting biases the breakage measures is a question for many agglomerates "
+                             "(docs/benchmarks.md).\n",
+                             sweep.settings[best].label, sweep.outcomes.front().steps / sweep.outcomes[best].steps);
+        }
     return s;
 }
 
@@ -334,7 +347,7 @@ int main(int argc, char** argv) {
     cli.option("--only", "GROUP",
                "run one group: chung_ooi, bonds, integrator, stability, stress, work_precision, compression", &only);
     cli.flag("--compression",
-             "also the compression sweep: one paper agglomerate at 10 settings of time step, wall speed and density "
+             "also the compression sweep: one paper agglomerate at 11 settings of time step, wall speed and density "
              "(an hour on one core; each finished run is kept in DIR/compression and not run again)",
              &compression);
     cli.option("--compression-mixing-ratio", "A", "mixing ratio of the swept agglomerate, [0, 1]", &sweep.mixing_ratio);

@@ -106,6 +106,10 @@ TEST_CASE("compression work-precision: the recommendation is the cheapest settin
     CHECK(ver::compression_error(close, reference).curve == Approx(1e-3 * std::sqrt(14.0 / 4.0) / 3.0));
     CHECK(ver::recommended_setting(outcomes) == 3);
     CHECK(ver::recommended_setting(outcomes, 0, 1e-3) == 0);
+    // A noise floor of 20 % in the maximum force admits the cheapest one, 10 % off.
+    ver::compression_errors floor;
+    floor.max_force = 0.2;
+    CHECK(ver::recommended_setting(outcomes, 0, 1e-2, floor) == 2);
     ver::compression_outcome unbroken = reference;
     unbroken.detected = false;
     unbroken.max_force = unbroken.breakage_energy = unbroken.breakage_displacement = std::nan("");

@@ -286,3 +286,20 @@ TEST_CASE("study: figures and report from a small results file") {
     // max force 100 - 20 a falls with a: the fitted quadratic is lowest at a = 1.
     CHECK(md.find("lowest on [0, 1] at a = 1.00") != std::string::npos);
 }
+
+TEST_CASE("study: the --fast preset changes the wall speed, the sampling and the stop, nothing of the model") {
+    study_settings paper, fast;
+    const auto changes = apply_fast(fast);
+    CHECK(fast.compression.wall_speed == fast_wall_speed);
+    // The same force samples per metre of wall travel as the paper's 0.4 ms at 0.02 m/s.
+    CHECK(fast.compression.output_interval * fast.compression.wall_speed ==
+          Approx(paper.compression.output_interval * paper.compression.wall_speed).epsilon(1e-12));
+    CHECK(fast.compression.stop_after_break);
+    CHECK(fast.count == paper.count);
+    CHECK(fast.compression.dt_fraction == paper.compression.dt_fraction);
+    CHECK(fast.microstructure.agglomerate_radius == paper.microstructure.agglomerate_radius);
+    CHECK(fast.compression.binder.tensile_strength == paper.compression.binder.tensile_strength);
+    REQUIRE(changes.size() == 3);
+    CHECK(changes[0].option == "--wall-speed");
+    CHECK(settings_manifest(fast) != settings_manifest(paper));  // no resume or merge across the two
+}

@@ -1,7 +1,8 @@
 // Everything that defines a study's results: the number of agglomerates, the master seed, the microstructure model
 // (paper Table 2), the compression (Tables 1 and 3, section 2.2) and the contact law; and their manifest, the text
 // that every output folder and checkpoint carries so that a resume or a merge cannot mix two different studies.
-// quick_settings() is the preset that finishes a few agglomerates in minutes on a small machine.
+// apply_quick() is the preset that finishes a few agglomerates in minutes on a small machine, apply_fast() the one
+// that runs the paper's whole study in about an hour on two cores (docs/benchmarks.md).
 // Cost: O(1).
 #pragma once
 
@@ -98,8 +99,8 @@ struct study_settings {
     return j.str() + "\n";
 }
 
-// What --quick changes, and to what, so that the program can say so.
-struct quick_change {
+// What a preset (--quick, --fast) changes, and to what, so that the program can say so.
+struct preset_change {
     std::string option, value, reason;
 };
 
@@ -108,7 +109,7 @@ struct quick_change {
 // after the primary breakage. The paper's materials, bonds and breakage criterion are kept. (At r = 2 mm and
 // 0.3 Rayleigh times it takes 15 s, but only 3 of 8 agglomerates break by 35 % and the energy balance is off by
 // up to 30 %.)
-[[nodiscard]] inline std::vector<quick_change> apply_quick(study_settings& s) {
+[[nodiscard]] inline std::vector<preset_change> apply_quick(study_settings& s) {
     s.count = 8;
     s.microstructure.agglomerate_radius = 3e-3;
     s.compression.wall_speed = 0.5;
@@ -120,6 +121,24 @@ struct quick_change {
             {"--wall-speed", "0.5", "25x the paper's 0.02 m/s: 25x fewer steps"},
             {"--dt-fraction", "0.2", "2x the paper's 0.1 Rayleigh times"},
             {"--output-interval", "2e-05", "about as many force samples per mm as the paper at its speed"},
+            {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
+}
+
+// The paper's study, agglomerates, materials and time step, with the wall 50 times faster and each run
+// stopped shortly after its primary breakage: 50 times fewer steps. docs/benchmarks.md compares it with
+// the paper's settings on the same agglomerates: the bias it brings is below the statistical error of the
+// 300-agglomerate means (the paired differences are within the scatter that diverging trajectories give between
+// any two settings).
+inline constexpr double fast_wall_speed = 1.0;  // m/s
+[[nodiscard]] inline std::vector<preset_change> apply_fast(study_settings& s) {
+    const double speed_up = fast_wall_speed / s.compression.wall_speed;
+    s.compression.output_interval /= speed_up;
+    s.compression.wall_speed = fast_wall_speed;
+    s.compression.stop_after_break = true;
+    return {{"--wall-speed", fmt::format("{}", fast_wall_speed),
+             fmt::format("{}x the paper's 0.02 m/s: {}x fewer steps", speed_up, speed_up)},
+            {"--output-interval", fmt::format("{}", s.compression.output_interval),
+             "the paper's force samples per mm of displacement"},
             {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
 }
 

@@ -21,7 +21,7 @@
 // (docs/benchmarks.md), the curve before breakage is the deterministic part.
 //
 // recommended_setting() picks the fastest setting whose curve, max_force and breakage_energy errors are below a
-// bound (1 %). Cost: the sum of the compressions (minutes to an hour at the paper's size).
+// bound (1 %), or below the noise floor when one is given. Cost: the sum of the compressions (minutes to an hour at the paper's size).
 #pragma once
 
 #include <algorithm>
@@ -67,10 +67,11 @@ struct compression_outcome {
     double runtime_s = 0.0;  // wall time of the compression
 };
 
-// The paper's settings first (the reference unless told otherwise), then the time step, the wall speed and the
-// density, one at a time.
+// The paper's settings first (the reference unless told otherwise); the same with the time step changed by one
+// part in a million, whose differences are those of diverging trajectories alone (the noise floor of the breakage
+// measures); then the time step, the wall speed and the density, one at a time.
 [[nodiscard]] inline std::vector<compression_setting> standard_compression_settings() {
-    std::vector<compression_setting> s{{"paper", 0.1, 0.02, 1.0}};
+    std::vector<compression_setting> s{{"paper", 0.1, 0.02, 1.0}, {"perturbed", 0.1000001, 0.02, 1.0}};
     for (double f : {0.2, 0.3, 0.5}) s.push_back({"dt" + agglo::detail::format_number(f), f, 0.02, 1.0});
     for (double v : {0.05, 0.1, 0.2, 0.5}) s.push_back({"v" + agglo::detail::format_number(v), 0.1, v, 1.0});
     for (double d : {10.0, 100.0}) s.push_back({"rho" + agglo::detail::format_number(d), 0.1, 0.02, d});
@@ -192,14 +193,18 @@ struct compression_errors {
 }
 
 // Index of the fastest setting (by particle-steps, which do not depend on the machine's load) whose curve,
-// max_force and breakage_energy errors are all below `bound`; the reference always qualifies.
+// max_force and breakage_energy errors are each below `bound` or below the same error of `floor` (the errors of
+// a run that differs from the reference by round-off only: no setting can be told apart more finely); the
+// reference always qualifies.
 [[nodiscard]] inline std::size_t recommended_setting(const std::vector<compression_outcome>& outcomes,
-                                                     std::size_t reference = 0, double bound = 0.01) {
+                                                     std::size_t reference = 0, double bound = 0.01,
+                                                     const compression_errors& floor = {}) {
     std::size_t best = reference;
     for (std::size_t k = 0; k < outcomes.size(); ++k) {
         const compression_errors e = compression_error(outcomes[k], outcomes[reference]);
-        if (e.curve < bound && e.max_force < bound && e.breakage_energy < bound &&
-            outcomes[k].steps * outcomes[k].particles < outcomes[best].steps * outcomes[best].particles)
+        const bool good = e.curve <= std::max(bound, floor.curve) && e.max_force <= std::max(bound, floor.max_force) &&
+                          e.breakage_energy <= std::max(bound, floor.breakage_energy);
+        if (good && outcomes[k].steps * outcomes[k].particles < outcomes[best].steps * outcomes[best].particles)
             best = k;
     }
     return best;
