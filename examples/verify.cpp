@@ -209,14 +209,16 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
 void plot_compression(const std::vector<ver::data_table>& tables, const std::filesystem::path& file) {
     const auto* t = find_table(tables, "work_precision_compression");
     if (t == nullptr) return;
-    agglo::io::figure fig(1, 3);
+    agglo::io::figure fig(2, 2);
     const auto runtime = log10_of(t->column("runtime_s"));
     const auto dt = t->column("dt_fraction"), v = t->column("wall_speed_m_per_s"), rho = t->column("density_scale");
     int col = 0;
-    for (const auto& [column, title] : {std::pair{"curve_error", "Force curve before breakage"},
+    for (const auto& [column, title] : {std::pair{"elastic_curve_error", "Force curve to the first bond break"},
+                                        std::pair{"curve_error", "Force curve to the primary breakage"},
                                         std::pair{"max_force_error", "Maximum force"},
                                         std::pair{"breakage_energy_error", "Breakage energy"}}) {
-        auto& p = fig.at(0, col++);
+        auto& p = fig.at(col / 2, col % 2);
+        ++col;
         p.title(title).x_label("log10(run time / s)").y_label("log10(relative error)");
         const auto error = log10_of(t->column(column));
         // One series per knob, each through the reference (row 0).
@@ -245,32 +247,36 @@ std::string compression_summary(const compression_sweep& sweep) {
     if (sweep.outcomes.empty()) return {};
     std::string s = fmt::format(
         "\n## Compression: run time against error\n\nAgglomerate a = {}, seed {}; the reference is setting `{}`; "
-        "errors relative to it (work_precision_compression.csv).\n\n| setting | dt / T_R | wall speed / (m/s) | "
-        "density x | particle-steps | run time / s | curve | max force | breakage energy | deformation at "
-        "break |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "errors relative to it (work_precision_compression.csv); the elastic curve runs to the reference's first bond "
+        "break, the curve to the primary breakage.\n\n| setting | dt / T_R | wall speed / (m/s) | "
+        "density x | particle-steps | run time / s | elastic curve | curve | max force | breakage energy | "
+        "deformation at break |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
         sweep.mixing_ratio, sweep.seed, sweep.settings.front().label);
     for (std::size_t k = 0; k < sweep.settings.size(); ++k) {
         const auto& c = sweep.outcomes[k];
         const ver::compression_errors e = ver::compression_error(c, sweep.outcomes.front());
-        s += fmt::format("| {} | {} | {} | {} | {:.3g} | {:.1f} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n",
+        s += fmt::format("| {} | {} | {} | {} | {:.3g} | {:.1f} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n",
                          sweep.settings[k].label, sweep.settings[k].dt_fraction, sweep.settings[k].wall_speed,
-                         sweep.settings[k].density_scale, c.steps * c.particles, c.runtime_s, e.curve, e.max_force,
-                         e.breakage_energy, e.deformation);
+                         sweep.settings[k].density_scale, c.steps * c.particles, c.runtime_s, e.elastic_curve, e.curve,
+                         e.max_force, e.breakage_energy, e.deformation);
     }
     const std::size_t strict = ver::recommended_setting(sweep.outcomes);
-    s += fmt::format("\nWithin 1 % of the reference in the curve, the maximum force and the breakage energy: `{}` is the "
-                     "fastest ({:.1f} times fewer particle-steps than the reference).\n",
+    s += fmt::format("\nWithin 1 % of the reference in the elastic curve, the maximum force and the breakage energy: `{}` "
+                     "is the fastest ({:.1f} times fewer particle-steps than the reference).\n",
                      sweep.settings[strict].label, sweep.outcomes.front().steps / sweep.outcomes[strict].steps);
     for (std::size_t k = 0; k < sweep.settings.size(); ++k)
         if (sweep.settings[k].label == "perturbed") {
             const ver::compression_errors floor = ver::compression_error(sweep.outcomes[k], sweep.outcomes.front());
             s += fmt::format("\nNoise floor: the paper's settings with dt changed by one part in a million differ from "
-                             "the reference by {:.2e} in the curve, {:.2e} in the maximum force, {:.2e} in the breakage "
-                             "energy and {:.2e} in the deformation at break: trajectories diverge once bonds break, "
-                             "and one agglomerate cannot tell settings apart more finely than this.\n",
-                             floor.curve, floor.max_force, floor.breakage_energy, floor.deformation);
+                             "the reference by {:.2e} in the elastic curve, {:.2e} in the curve, {:.2e} in the maximum "
+                             "force, {:.2e} in the breakage energy and {:.2e} in the deformation at break: trajectories "
+                             "diverge once bonds break, and one agglomerate cannot tell settings apart more finely "
+                             "than this.\n",
+                             floor.elastic_curve, floor.curve, floor.max_force, floor.breakage_energy,
+                             floor.deformation);
             const std::size_t best = ver::recommended_setting(sweep.outcomes, 0, 0.01, floor);
-            s += fmt::format("Within 1 % or the noise floor: `{}` ({:.1f} times fewer particle-steps). Whether such a "
+            s += fmt::format("Elastic curve within 1 %, maximum force and breakage energy within 1 % or the noise "
+                             "floor: `{}` ({:.1f} times fewer particle-steps). Whether such a "
                              "setting biases the breakage measures is a question for many agglomerates "
                              "(docs/benchmarks.md).\n",
                              sweep.settings[best].label, sweep.outcomes.front().steps / sweep.outcomes[best].steps);

@@ -95,6 +95,12 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
     verification::compression_outcome c;
     c.displacement = curve.column("displacement_m");
     c.force = curve.column("force_N");
+    const std::vector<double> broken = curve.column("broken_bonds");
+    for (std::size_t k = 0; k < broken.size(); ++k)
+        if (broken[k] > 0.0) {
+            c.first_break_displacement = c.displacement[k];
+            break;
+        }
     c.detected = number("breakage_detected") != 0.0;
     if (c.detected) {
         c.breakage_displacement = number("breakage_displacement_m");

@@ -71,6 +71,9 @@ TEST_CASE("compression work-precision: density x s at wall speed v is the run at
     const ver::compression_errors similar = ver::compression_error(outcomes[1], outcomes[2]);
     const ver::compression_errors faster = ver::compression_error(outcomes[2], outcomes[0]);
     CHECK(similar.curve < 1e-12);
+    CHECK(similar.elastic_curve < 1e-12);
+    REQUIRE(std::isfinite(outcomes[0].first_break_displacement));
+    CHECK(outcomes[0].first_break_displacement < outcomes[0].breakage_displacement);
     CHECK(similar.max_force < 1e-12);
     CHECK(similar.deformation < 1e-12);
     CHECK(faster.curve > 1e-3);

@@ -9,19 +9,21 @@
 //                   speed is v sqrt(rho / E)); it is measured to show it.
 //
 // Errors against the reference (relative):
-//   curve             RMS over the reference's samples up to the earlier of the two breakages of
-//                     |F(u) - F_ref(u)| (F linearly interpolated in displacement u), over the reference's peak force
+//   elastic_curve     RMS over the reference's samples up to its first bond break of |F(u) - F_ref(u)| (F linearly
+//                     interpolated in displacement u), over the largest reference force there: the deterministic part
+//   curve             the same up to the earlier of the two primary breakages
 //   max_force         of the largest force before the primary breakage
 //   breakage_energy   of the wall work up to the primary breakage (J: the per-mass value would also scale with the
 //                     density)
 //   deformation       of the deformation at the primary breakage
 // A setting that did not break counts as infinitely wrong in the breakage measures. The primary breakage is a
 // threshold event in a system whose trajectories diverge once bonds break, so the breakage measures of one
-// agglomerate scatter between any two settings; their bias is a question for a study of many agglomerates
-// (docs/benchmarks.md), the curve before breakage is the deterministic part.
+// agglomerate scatter between any two settings (a run whose dt differs by one part in a million, the "perturbed"
+// setting, measures that floor); their bias is a question for a study of many agglomerates (docs/benchmarks.md).
+// Before the first bond breaks the runs are deterministic and the elastic curve measures the settings themselves.
 //
-// recommended_setting() picks the fastest setting whose curve, max_force and breakage_energy errors are below a
-// bound (1 %), or below the noise floor when one is given. Cost: the sum of the compressions (minutes to an hour at the paper's size).
+// recommended_setting() picks the fastest setting whose elastic_curve error is below a bound (1 %) and whose
+// max_force and breakage_energy errors are below the bound or the noise floor, when one is given. Cost: the sum of the compressions (minutes to an hour at the paper's size).
 #pragma once
 
 #include <algorithm>
@@ -57,6 +59,7 @@ struct compression_setting {
 struct compression_outcome {
     std::vector<double> displacement;  // m, recorded samples
     std::vector<double> force;         // N, on the upper wall
+    double first_break_displacement = std::numeric_limits<double>::quiet_NaN();  // m, first sample with a break
     bool detected = false;             // primary breakage found
     double breakage_displacement = std::numeric_limits<double>::quiet_NaN();  // m
     double max_force = std::numeric_limits<double>::quiet_NaN();              // N, before the breakage
@@ -100,6 +103,8 @@ template <class Law = musen_hertz_mindlin>
     for (const compression_sample& s : run.samples()) {
         out.displacement.push_back(s.displacement);
         out.force.push_back(s.force);
+        if (s.broken_bonds > 0 && std::isnan(out.first_break_displacement))
+            out.first_break_displacement = s.displacement;
     }
     const primary_breakage& b = run.breakage();
     out.detected = b.detected;
@@ -135,27 +140,37 @@ inline double relative_difference(double value, double reference) {
 }  // namespace detail
 
 struct compression_errors {
-    double curve = 0.0, max_force = 0.0, breakage_energy = 0.0, deformation = 0.0;
+    double elastic_curve = 0.0, curve = 0.0, max_force = 0.0, breakage_energy = 0.0, deformation = 0.0;
 };
+
+namespace detail {
+// RMS of F - F_ref over the reference's samples up to `end` (m), over the largest |F_ref| among them.
+inline double curve_difference(const compression_outcome& c, const compression_outcome& reference, double end) {
+    double sum = 0.0, peak = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < reference.displacement.size() && reference.displacement[k] <= end; ++k) {
+        const double d = force_at(c, reference.displacement[k]) - reference.force[k];
+        sum += d * d;
+        peak = std::max(peak, std::abs(reference.force[k]));
+        ++n;
+    }
+    return n > 0 && peak > 0.0 ? std::sqrt(sum / static_cast<double>(n)) / peak
+                               : std::numeric_limits<double>::infinity();
+}
+}  // namespace detail
 
 [[nodiscard]] inline compression_errors compression_error(const compression_outcome& c,
                                                           const compression_outcome& reference) {
     compression_errors e;
-    double peak = 0.0;
-    for (double f : reference.force) peak = std::max(peak, std::abs(f));
     double end = reference.displacement.empty() ? 0.0 : reference.displacement.back();
     if (reference.detected) end = std::min(end, reference.breakage_displacement);
     if (c.detected) end = std::min(end, c.breakage_displacement);
     if (!c.displacement.empty()) end = std::min(end, c.displacement.back());
-    double sum = 0.0;
-    std::size_t n = 0;
-    for (std::size_t k = 0; k < reference.displacement.size() && reference.displacement[k] <= end; ++k) {
-        const double d = detail::force_at(c, reference.displacement[k]) - reference.force[k];
-        sum += d * d;
-        ++n;
-    }
-    e.curve = n > 0 && peak > 0.0 ? std::sqrt(sum / static_cast<double>(n)) / peak
-                                  : std::numeric_limits<double>::infinity();
+    e.curve = detail::curve_difference(c, reference, end);
+    double elastic_end = reference.displacement.empty() ? 0.0 : reference.displacement.back();
+    if (std::isfinite(reference.first_break_displacement)) elastic_end = reference.first_break_displacement;
+    if (!c.displacement.empty()) elastic_end = std::min(elastic_end, c.displacement.back());
+    e.elastic_curve = detail::curve_difference(c, reference, elastic_end);
     e.max_force = detail::relative_difference(c.max_force, reference.max_force);
     e.breakage_energy = detail::relative_difference(c.breakage_energy, reference.breakage_energy);
     e.deformation = detail::relative_difference(c.breakage_displacement / c.initial_height,
@@ -176,7 +191,7 @@ struct compression_errors {
     check_report r;
     data_table t{"work_precision_compression",
                  {"setting", "dt_fraction", "wall_speed_m_per_s", "density_scale", "steps", "particle_steps",
-                  "runtime_s", "speed_up", "curve_error", "max_force_error", "breakage_energy_error",
+                  "runtime_s", "speed_up", "elastic_curve_error", "curve_error", "max_force_error", "breakage_energy_error",
                   "deformation_error", "max_force_N", "breakage_energy_J", "deformation_at_break"},
                  {}};
     const compression_outcome& ref = outcomes[reference];
@@ -184,7 +199,7 @@ struct compression_errors {
         const compression_outcome& c = outcomes[k];
         const compression_errors e = compression_error(c, ref);
         t.add_row({static_cast<double>(k), settings[k].dt_fraction, settings[k].wall_speed, settings[k].density_scale,
-                   c.steps, c.steps * c.particles, c.runtime_s, ref.runtime_s / c.runtime_s, e.curve, e.max_force,
+                   c.steps, c.steps * c.particles, c.runtime_s, ref.runtime_s / c.runtime_s, e.elastic_curve, e.curve, e.max_force,
                    e.breakage_energy, e.deformation, c.max_force, c.breakage_energy,
                    c.breakage_displacement / c.initial_height});
     }
@@ -192,17 +207,17 @@ struct compression_errors {
     return r;
 }
 
-// Index of the fastest setting (by particle-steps, which do not depend on the machine's load) whose curve,
-// max_force and breakage_energy errors are each below `bound` or below the same error of `floor` (the errors of
-// a run that differs from the reference by round-off only: no setting can be told apart more finely); the
-// reference always qualifies.
+// Index of the fastest setting (by particle-steps, which do not depend on the machine's load) whose elastic_curve
+// error is below `bound` and whose max_force and breakage_energy errors are each below `bound` or below the same
+// error of `floor` (the errors of a run that differs from the reference by round-off only: no setting can be told
+// apart more finely); the reference always qualifies.
 [[nodiscard]] inline std::size_t recommended_setting(const std::vector<compression_outcome>& outcomes,
                                                      std::size_t reference = 0, double bound = 0.01,
                                                      const compression_errors& floor = {}) {
     std::size_t best = reference;
     for (std::size_t k = 0; k < outcomes.size(); ++k) {
         const compression_errors e = compression_error(outcomes[k], outcomes[reference]);
-        const bool good = e.curve <= std::max(bound, floor.curve) && e.max_force <= std::max(bound, floor.max_force) &&
+        const bool good = e.elastic_curve <= bound && e.max_force <= std::max(bound, floor.max_force) &&
                           e.breakage_energy <= std::max(bound, floor.breakage_energy);
         if (good && outcomes[k].steps * outcomes[k].particles < outcomes[best].steps * outcomes[best].particles)
             best = k;
