@@ -212,6 +212,10 @@ void plot_compression(const std::vector<ver::data_table>& tables, const std::fil
     agglo::io::figure fig(2, 2);
     const auto runtime = log10_of(t->column("runtime_s"));
     const auto dt = t->column("dt_fraction"), v = t->column("wall_speed_m_per_s"), rho = t->column("density_scale");
+    // Row 1, the paper's settings with dt changed by 1e-6, is the noise floor; row 0 the reference (no error).
+    const auto is_floor = [&](std::size_t k) { return k == 1 && std::abs(dt[1] / dt[0] - 1.0) < 1e-3; };
+    const double lo = *std::min_element(runtime.begin(), runtime.end());
+    const double hi = *std::max_element(runtime.begin(), runtime.end());
     int col = 0;
     for (const auto& [column, title] : {std::pair{"elastic_curve_error", "Force curve to the first bond break"},
                                         std::pair{"curve_error", "Force curve to the primary breakage"},
@@ -221,24 +225,32 @@ void plot_compression(const std::vector<ver::data_table>& tables, const std::fil
         ++col;
         p.title(title).x_label("log10(run time / s)").y_label("log10(relative error)");
         const auto error = log10_of(t->column(column));
-        // One series per knob, each through the reference (row 0).
+        // One series per knob, sorted by run time; settings that did not break (infinite error) are left out.
+        int colour = 0;
         const auto series = [&](const char* name, auto&& member) {
+            std::vector<std::pair<double, double>> points;
+            for (std::size_t k = 1; k < error.size(); ++k)
+                if (member(k) && !is_floor(k) && std::isfinite(error[k])) points.emplace_back(runtime[k], error[k]);
+            std::sort(points.begin(), points.end());
             std::vector<double> x, y;
-            for (std::size_t k = 0; k < error.size(); ++k)
-                if (k == 0 || member(k)) {
-                    x.push_back(runtime[k]);
-                    y.push_back(std::isfinite(error[k]) ? error[k] : std::log10(1e-6));
-                }
-            p.line(x, y, name);
-            p.scatter(x, y);
+            for (const auto& [a, b] : points) {
+                x.push_back(a);
+                y.push_back(b);
+            }
+            const agglo::io::series_style style{.colour = agglo::io::default_palette[colour++]};
+            p.line(x, y, name, style);
+            p.scatter(x, y, "", style);
         };
         series("time step / T_R", [&](std::size_t k) { return dt[k] != dt[0]; });
         series("wall speed", [&](std::size_t k) { return v[k] != v[0]; });
         series("density scaling", [&](std::size_t k) { return rho[k] != rho[0]; });
-        const double lo = *std::min_element(runtime.begin(), runtime.end());
-        const double hi = *std::max_element(runtime.begin(), runtime.end());
-        const std::vector<double> bound_x{lo, hi}, bound_y{-2.0, -2.0};
-        p.line(bound_x, bound_y, "1 %", {.colour = agglo::io::rgb8{150, 150, 150}});
+        const std::vector<double> bound_x{lo, hi}, one_percent{-2.0, -2.0};
+        p.line(bound_x, one_percent, "1 %", {.colour = agglo::io::rgb8{150, 150, 150}, .line_width = 1.0});
+        if (error.size() > 1 && is_floor(1) && std::isfinite(error[1])) {
+            const std::vector<double> floor{error[1], error[1]};
+            p.line(bound_x, floor, "noise floor (dt x (1 + 1e-6))",
+                   {.colour = agglo::io::rgb8{90, 90, 90}, .line_width = 1.0});
+        }
     }
     fig.save(file);
 }
