@@ -5,46 +5,26 @@
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
 #include <agglo/verification/compression_work_precision.hpp>
 
+#include "small_agglomerate.hpp"
+
 #include <cmath>
 #include <vector>
 
 namespace ver = agglo::verification;
 
-namespace {
-
-// A small, weak agglomerate (as in tests/unit/compression.cpp) that breaks within a few ten thousand steps.
-const agglo::stochastic_agglomerate& small_agglomerate() {
-    static const agglo::stochastic_agglomerate agg = [] {
-        agglo::agglomerate_params p;
-        p.agglomerate_radius = 1.5e-3;
-        return agglo::generate_agglomerate(p, 3);
-    }();
-    return agg;
-}
-
-agglo::compression_params weak_params() {
-    agglo::compression_params c;
-    c.wall_speed = 0.25;
-    c.binder.tensile_strength = c.binder.shear_strength = 5e6;
-    c.stop_after_break = true;
-    c.output_interval = 2e-6;
-    c.max_deformation = 0.3;
-    return c;
-}
-
-}  // namespace
+using agglo_test::small_agglomerate;
 
 TEST_CASE("compression work-precision: settings scale the sampling with the wall speed and are validated") {
-    const agglo::compression_params base = weak_params();
+    const agglo::compression_params base = agglo_test::fast_params();
     const agglo::compression_params fast = ver::apply_setting(base, {"v1", 0.1, 1.0, 1.0});
     CHECK(fast.wall_speed == 1.0);
-    CHECK(fast.output_interval == Approx(base.output_interval / 4).epsilon(1e-15));
-    const agglo::compression_params heavy = ver::apply_setting(base, {"rho4", 0.1, 0.25, 4.0});
+    CHECK(fast.output_interval == Approx(base.output_interval / 2).epsilon(1e-15));
+    const agglo::compression_params heavy = ver::apply_setting(base, {"rho4", 0.1, 0.5, 4.0});
     CHECK(heavy.particle.density == 4 * base.particle.density);
-    CHECK_THROWS_WITH(ver::apply_setting(base, {"x", 0.0, 0.25, 1.0}), Catch::Contains("dt_fraction"));
+    CHECK_THROWS_WITH(ver::apply_setting(base, {"x", 0.0, 0.5, 1.0}), Catch::Contains("dt_fraction"));
     CHECK_THROWS_WITH(ver::apply_setting(base, {"x", 0.1, -1.0, 1.0}), Catch::Contains("wall_speed"));
-    CHECK_THROWS_WITH(ver::apply_setting(base, {"x", 0.1, 0.25, 0.0}), Catch::Contains("density_scale"));
-    CHECK_THROWS_WITH(ver::apply_setting(base, {"", 0.1, 0.25, 1.0}), Catch::Contains("label"));
+    CHECK_THROWS_WITH(ver::apply_setting(base, {"x", 0.1, 0.5, 0.0}), Catch::Contains("density_scale"));
+    CHECK_THROWS_WITH(ver::apply_setting(base, {"", 0.1, 0.5, 1.0}), Catch::Contains("label"));
 }
 
 TEST_CASE("compression work-precision: density x s at wall speed v is the run at v sqrt(s), up to round-off") {
@@ -53,11 +33,12 @@ TEST_CASE("compression work-precision: density x s at wall speed v is the run at
     // fall by as much; the time step (a Rayleigh time, proportional to sqrt(density)) follows. So the two runs are
     // the same sequence of states. With s = 4 every scaling is by a power of two, exact in binary floating point,
     // and the runs agree bit for bit (measured: 0), breakage included; other factors agree to round-off until
-    // breaking bonds amplify it. A plain doubling of the wall speed changes the curve by 1.8e-2 of the peak force
-    // (measured), so the check can tell the two apart.
-    const agglo::compression_params base = weak_params();
+    // breaking bonds amplify it. A plain doubling of the wall speed changes the curve up to the first bond break
+    // by 0.21 of the force there (measured: this weak agglomerate breaks its first bond early), so the check can
+    // tell the two apart.
+    const agglo::compression_params base = agglo_test::fast_params();
     const std::vector<ver::compression_setting> settings{
-        {"base", 0.1, 0.25, 1.0}, {"rho4", 0.1, 0.25, 4.0}, {"v0.5", 0.1, 0.5, 1.0}};
+        {"base", 0.1, 0.5, 1.0}, {"rho4", 0.1, 0.5, 4.0}, {"v1", 0.1, 1.0, 1.0}};
     std::vector<ver::compression_outcome> outcomes;
     for (const auto& s : settings) outcomes.push_back(ver::run_compression_setting(small_agglomerate(), base, s));
     for (const auto& c : outcomes) REQUIRE(c.detected);
@@ -76,7 +57,7 @@ TEST_CASE("compression work-precision: density x s at wall speed v is the run at
     CHECK(outcomes[0].first_break_displacement < outcomes[0].breakage_displacement);
     CHECK(similar.max_force < 1e-12);
     CHECK(similar.deformation < 1e-12);
-    CHECK(faster.curve > 1e-3);
+    CHECK(faster.elastic_curve > 1e-3);
     CHECK(outcomes[1].steps == outcomes[2].steps);
 
     const agglo::verification::check_report report = ver::compression_work_precision(settings, outcomes);
