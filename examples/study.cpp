@@ -60,8 +60,8 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints of a running compression",
                &o.checkpoint_interval);
     cli.flag("--quick", "a few small agglomerates in minutes (prints what it changes; explicit options win)", &o.quick);
-    cli.flag("--fast", "the paper's study with a faster wall, stopped after each breakage: about an hour on two "
-             "cores (prints what it changes; explicit options win)", &o.fast);
+    cli.flag("--fast", "the paper's study with a 50x faster wall, stopped after each breakage: about an hour on two "
+             "cores, maximum forces up to 12 % higher (prints what it changes; explicit options win)", &o.fast);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     cli.option("--agglomerate-radius", "M", "radius r of the agglomerates, m", &g.agglomerate_radius);
     cli.option("--large-radius", "M", "radius r1 of large particles, m", &g.large_radius);
@@ -152,7 +152,7 @@ std::optional<command> parse_command(int argc, char** argv) {
         std::fflush(stdout);
         c.notes.push_back(std::string(preset_name) + ": " + changed +
                           (c.o.quick ? " (not the paper's settings: compare trends, not values)"
-                                     : " (docs/benchmarks.md measures what it changes)"));
+                                     : " (the faster wall raises maximum forces by up to 12 %: docs/benchmarks.md)"));
     }
     return c;
 }

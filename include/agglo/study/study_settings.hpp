@@ -2,7 +2,7 @@
 // (paper Table 2), the compression (Tables 1 and 3, section 2.2) and the contact law; and their manifest, the text
 // that every output folder and checkpoint carries so that a resume or a merge cannot mix two different studies.
 // apply_quick() is the preset that finishes a few agglomerates in minutes on a small machine, apply_fast() the one
-// that runs the paper's whole study in about an hour on two cores (docs/benchmarks.md).
+// that runs the paper's whole study, with a faster wall, in about an hour on two cores (docs/benchmarks.md).
 // Cost: O(1).
 #pragma once
 
@@ -124,11 +124,11 @@ struct preset_change {
             {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
 }
 
-// The paper's study, agglomerates, materials and time step, with the wall 50 times faster and each run
-// stopped shortly after its primary breakage: 50 times fewer steps. docs/benchmarks.md compares it with
-// the paper's settings on the same agglomerates: the bias it brings is below the statistical error of the
-// 300-agglomerate means (the paired differences are within the scatter that diverging trajectories give between
-// any two settings).
+// The paper's study, agglomerates, materials and time step, with the wall 50 times faster and each run stopped
+// shortly after its primary breakage: 50 times fewer steps, the study in about an hour on two cores. It is not the
+// paper's experiment: on the agglomerates compared in docs/benchmarks.md the faster wall raises the maximum force by
+// up to 12 % (inertia), more than the statistical error of the 300-agglomerate band means; use it for trends and
+// for trying a study out, and the paper's settings for numbers.
 inline constexpr double fast_wall_speed = 1.0;  // m/s
 [[nodiscard]] inline std::vector<preset_change> apply_fast(study_settings& s) {
     const double speed_up = fast_wall_speed / s.compression.wall_speed;
