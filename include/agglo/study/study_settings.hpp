@@ -126,9 +126,9 @@ struct preset_change {
 
 // The paper's study, agglomerates, materials and time step, with the wall 50 times faster and each run stopped
 // shortly after its primary breakage: 50 times fewer steps, the study in about an hour on two cores. It is not the
-// paper's experiment: on the agglomerates compared in docs/benchmarks.md the faster wall raises the maximum force by
-// up to 12 % (inertia), more than the statistical error of the 300-agglomerate band means; use it for trends and
-// for trying a study out, and the paper's settings for numbers.
+// paper's experiment: on the agglomerates compared in docs/benchmarks.md the faster wall raises the maximum force of
+// those of mostly small particles (a < 0.2) by 10 to 12 %, more than the statistical error of the 300-agglomerate
+// band means; use it for trends and for trying a study out, and the paper's settings for numbers.
 inline constexpr double fast_wall_speed = 1.0;  // m/s
 [[nodiscard]] inline std::vector<preset_change> apply_fast(study_settings& s) {
     const double speed_up = fast_wall_speed / s.compression.wall_speed;
