@@ -4,9 +4,10 @@
 // The scene: particles of one material (glass) joined by solid bonds (bonded-particle model, binder material), a
 // fixed lower wall touching the lowest particle and an upper wall touching the highest one, moving down at constant
 // speed; the contact law (a compile-time parameter, MUSEN's Hertz-Mindlin with constant rolling torque by default)
-// acts between particles that are not joined by an intact bond and between particles and walls. Leapfrog
+// acts between particles (beside an intact bond too, by default: bonded_contact_model) and with the walls. Leapfrog
 // integration with dt = dt_fraction x the smallest Rayleigh time. The run stops at max_deformation of the initial
-// height, or, when asked, a margin after the primary breakage.
+// height, or, when asked, a margin after the primary breakage; a run that blows up is stopped with the cause
+// (integrate/stability_guard.hpp, every 100 steps).
 //
 // Breakage: after every step in which bonds broke, the fragments over the intact bonds are found by union-find and
 // the paper's criterion is evaluated (fragments/breakage_criterion.hpp). The first time it holds is the primary
@@ -435,8 +436,8 @@ private:
         try {
             stability_guard(p).check(const_cast<particle_state<true>&>(state_), integrator_.steps(), dt_, available);
         } catch (const numerical_instability& e) {
-            throw numerical_instability(std::string("uniaxial compression: ") + e.what() + "; in dt_fraction: " +
-                                        detail::format_number(params_.dt_fraction) + " now, try " +
+            throw numerical_instability(std::string("uniaxial compression: ") + e.what() + "; dt_fraction is " +
+                                        detail::format_number(params_.dt_fraction) + ": try " +
                                         detail::format_number(0.25 * params_.dt_fraction));
         }
     }
