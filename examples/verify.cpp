@@ -173,12 +173,10 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
     for (const auto& setting : sweep.settings) {
         const agglo::compression_params c = ver::apply_setting(base, setting);
         const std::filesystem::path dir = out / "compression" / setting.label;
-        std::optional<ver::compression_outcome> kept = agglo::cli::read_compression_outcome(dir);
-        if (kept) {
-            const auto fields = agglo::io::parse_flat_json(agglo::io::read_file(dir / "breakage.json"));
+        if (const auto kept = agglo::cli::read_compression_outcome(dir)) {
             const auto same = [&](const char* key, double expected) {
-                const auto it = fields.find(key);
-                const double* v = it == fields.end() ? nullptr : std::get_if<double>(&it->second);
+                const auto it = kept->fields.find(key);
+                const double* v = it == kept->fields.end() ? nullptr : std::get_if<double>(&it->second);
                 return v != nullptr && std::abs(*v - expected) <= 1e-9 * std::abs(expected);
             };
             if (!same("dt_fraction", c.dt_fraction) || !same("wall_speed_m_per_s", c.wall_speed) ||
@@ -187,7 +185,7 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
                 throw agglo::error(dir.string() + " holds a run of another agglomerate or setting: remove it or "
                                    "choose another --out");
             if (!quiet) std::printf("compression %-8s kept from %s\n", setting.label.c_str(), dir.string().c_str());
-            sweep.outcomes.push_back(*kept);
+            sweep.outcomes.push_back(kept->outcome);
             continue;
         }
         const auto start = std::chrono::steady_clock::now();
@@ -198,7 +196,7 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
         agglo::cli::write_compression_results(
             run, dir, runtime,
             {"hertz-mindlin, constant rolling torque (MUSEN)", "parallel", sweep.mixing_ratio, sweep.seed});
-        sweep.outcomes.push_back(*agglo::cli::read_compression_outcome(dir));
+        sweep.outcomes.push_back(ver::outcome_of(run, runtime));
         if (!quiet)
             std::printf("compression %-8s %.3g steps in %.1f s\n", setting.label.c_str(),
                         static_cast<double>(run.steps()), runtime);

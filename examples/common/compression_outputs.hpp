@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <variant>
@@ -78,21 +79,27 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
     fig.save(dir / "force_displacement.png");
 }
 
-// The outcome of a compression written by write_compression_results into `dir`, or nothing when the folder lacks
-// a complete one (breakage.json is written after the curve, so its presence means both are there).
-[[nodiscard]] inline std::optional<verification::compression_outcome> read_compression_outcome(
-    const std::filesystem::path& dir) {
+// A compression written by write_compression_results: its outcome, and breakage.json's fields (to tell which run
+// it was).
+struct stored_compression {
+    verification::compression_outcome outcome;
+    std::map<std::string, io::json_value> fields;
+};
+
+// What `dir` holds, or nothing when it lacks a complete run (breakage.json is written after the curve, so its
+// presence means both are there).
+[[nodiscard]] inline std::optional<stored_compression> read_compression_outcome(const std::filesystem::path& dir) {
     if (!std::filesystem::exists(dir / "breakage.json")) return std::nullopt;
-    const auto fields = io::parse_flat_json(io::read_file(dir / "breakage.json"));
+    stored_compression stored{{}, io::parse_flat_json(io::read_file(dir / "breakage.json"))};
     const auto number = [&](const char* key) {
-        const auto it = fields.find(key);
-        if (it == fields.end()) throw error((dir / "breakage.json").string() + ": no field '" + key + "'");
+        const auto it = stored.fields.find(key);
+        if (it == stored.fields.end()) throw error((dir / "breakage.json").string() + ": no field '" + key + "'");
         if (const double* d = std::get_if<double>(&it->second)) return *d;
         if (const bool* b = std::get_if<bool>(&it->second)) return *b ? 1.0 : 0.0;
         return std::nan("");  // null
     };
     const io::csv_table curve = io::csv_table::load(dir / "force_displacement.csv");
-    verification::compression_outcome c;
+    verification::compression_outcome& c = stored.outcome;
     c.displacement = curve.column("displacement_m");
     c.force = curve.column("force_N");
     const std::vector<double> broken = curve.column("broken_bonds");
@@ -111,7 +118,7 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
     c.steps = number("steps");
     c.particles = number("n_particles");
     c.runtime_s = number("runtime_s");
-    return c;
+    return stored;
 }
 
 }  // namespace agglo::cli

@@ -92,13 +92,9 @@ struct compression_outcome {
     return base;
 }
 
-template <class Law = musen_hertz_mindlin>
-[[nodiscard]] compression_outcome run_compression_setting(const stochastic_agglomerate& agglomerate,
-                                                          const compression_params& base,
-                                                          const compression_setting& setting) {
-    const auto start = std::chrono::steady_clock::now();
-    uniaxial_compression<Law> run(agglomerate.spheres, agglomerate.bonds, apply_setting(base, setting));
-    run.run();
+// What a finished compression gave; runtime_s is its wall time.
+template <class Law>
+[[nodiscard]] compression_outcome outcome_of(const uniaxial_compression<Law>& run, double runtime_s) {
     compression_outcome out;
     for (const compression_sample& s : run.samples()) {
         out.displacement.push_back(s.displacement);
@@ -116,8 +112,18 @@ template <class Law = musen_hertz_mindlin>
     out.initial_height = run.initial_height();
     out.steps = static_cast<double>(run.steps());
     out.particles = static_cast<double>(run.state().size());
-    out.runtime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    out.runtime_s = runtime_s;
     return out;
+}
+
+template <class Law = musen_hertz_mindlin>
+[[nodiscard]] compression_outcome run_compression_setting(const stochastic_agglomerate& agglomerate,
+                                                          const compression_params& base,
+                                                          const compression_setting& setting) {
+    const auto start = std::chrono::steady_clock::now();
+    uniaxial_compression<Law> run(agglomerate.spheres, agglomerate.bonds, apply_setting(base, setting));
+    run.run();
+    return outcome_of(run, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 }
 
 namespace detail {
