@@ -179,7 +179,13 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
                 const double* v = it == kept->fields.end() ? nullptr : std::get_if<double>(&it->second);
                 return v != nullptr && std::abs(*v - expected) <= 1e-9 * std::abs(expected);
             };
-            if (!same("dt_fraction", c.dt_fraction) || !same("wall_speed_m_per_s", c.wall_speed) ||
+            // Runs written before the stiffness rule existed have no time_step_rule: they used the Rayleigh rule.
+            const auto rule = kept->fields.find("time_step_rule");
+            const std::string* kept_rule =
+                rule == kept->fields.end() ? nullptr : std::get_if<std::string>(&rule->second);
+            const bool same_rule = (kept_rule == nullptr ? std::string("rayleigh") : *kept_rule) ==
+                                   (c.time_step == agglo::time_step_rule::stiffness ? "stiffness" : "rayleigh");
+            if (!same_rule || !same("dt_fraction", c.dt_fraction) || !same("wall_speed_m_per_s", c.wall_speed) ||
                 !same("agglomerate_mass_kg", c.particle.density * volume) ||
                 !same("mixing_ratio", sweep.mixing_ratio) || !same("seed", static_cast<double>(sweep.seed)))
                 throw agglo::error(dir.string() + " holds a run of another agglomerate or setting: remove it or "
@@ -210,6 +216,7 @@ void plot_compression(const std::vector<ver::data_table>& tables, const std::fil
     agglo::io::figure fig(2, 2);
     const auto runtime = log10_of(t->column("runtime_s"));
     const auto dt = t->column("dt_fraction"), v = t->column("wall_speed_m_per_s"), rho = t->column("density_scale");
+    const auto stiffness = t->column("stiffness_rule");
     // Row 1, the paper's settings with dt changed by 1e-6, is the noise floor; row 0 the reference (no error).
     const auto is_floor = [&](std::size_t k) { return k == 1 && std::abs(dt[1] / dt[0] - 1.0) < 1e-3; };
     const double lo = *std::min_element(runtime.begin(), runtime.end());
@@ -239,7 +246,8 @@ void plot_compression(const std::vector<ver::data_table>& tables, const std::fil
             p.line(x, y, name, style);
             p.scatter(x, y, "", style);
         };
-        series("time step / T_R", [&](std::size_t k) { return dt[k] != dt[0]; });
+        series("time step / T_R", [&](std::size_t k) { return dt[k] != dt[0] && stiffness[k] == 0.0; });
+        series("time step / stiffness step", [&](std::size_t k) { return stiffness[k] != 0.0; });
         series("wall speed", [&](std::size_t k) { return v[k] != v[0]; });
         series("density scaling", [&](std::size_t k) { return rho[k] != rho[0]; });
         const std::vector<double> bound_x{lo, hi}, one_percent{-2.0, -2.0};
@@ -258,15 +266,19 @@ std::string compression_summary(const compression_sweep& sweep) {
     std::string s = fmt::format(
         "\n## Compression: run time against error\n\nAgglomerate a = {}, seed {}; the reference is setting `{}`; "
         "errors relative to it (work_precision_compression.csv); the elastic curve runs to the reference's first bond "
-        "break, the curve to the primary breakage.\n\n| setting | dt / T_R | wall speed / (m/s) | "
-        "density x | particle-steps | run time / s | elastic curve | curve | max force | breakage energy | "
-        "deformation at break |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "break, the curve to the primary breakage. dt is a fraction of the smallest Rayleigh time T_R, or (rule "
+        "`stiffness`) of the stiffness-based step of the springs acting at the time.\n\n| setting | dt rule | dt "
+        "fraction | wall speed / (m/s) | density x | particle-steps | run time / s | elastic curve | curve | max force "
+        "| breakage energy | deformation at break |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | "
+        "--- | --- |\n",
         sweep.mixing_ratio, sweep.seed, sweep.settings.front().label);
     for (std::size_t k = 0; k < sweep.settings.size(); ++k) {
         const auto& c = sweep.outcomes[k];
         const ver::compression_errors e = ver::compression_error(c, sweep.outcomes.front());
-        s += fmt::format("| {} | {} | {} | {} | {:.3g} | {:.1f} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n",
-                         sweep.settings[k].label, sweep.settings[k].dt_fraction, sweep.settings[k].wall_speed,
+        s += fmt::format("| {} | {} | {} | {} | {} | {:.3g} | {:.1f} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |\n",
+                         sweep.settings[k].label,
+                         sweep.settings[k].time_step == agglo::time_step_rule::stiffness ? "stiffness" : "T_R",
+                         sweep.settings[k].dt_fraction, sweep.settings[k].wall_speed,
                          sweep.settings[k].density_scale, c.steps * c.particles, c.runtime_s, e.elastic_curve, e.curve,
                          e.max_force, e.breakage_energy, e.deformation);
     }

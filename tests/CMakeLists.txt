@@ -73,6 +73,11 @@ if(AGGLO_BUILD_EXAMPLES)
          --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-from-files
     FILES force_displacement.csv breakage.json JSON breakage.json KEYS n_particles n_bonds energy_balance_error)
   set_tests_properties("example: compress-from-files" PROPERTIES DEPENDS "example: generate-default")
+  agglo_example_test(compress-stiffness-step agglo-compress
+    ARGS --quiet --mixing-ratio 1 --max-deformation 0.004 --wall-speed 0.2 --time-step stiffness --dt-fraction 0.8
+         --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-stiffness-step
+    FILES breakage.json JSON breakage.json KEYS time_step_rule mean_dt_s rayleigh_time_s energy_balance_error)
+  agglo_example_test(compress-bad-time-step agglo-compress ARGS --time-step adaptive EXPECT_FAIL ERROR_TEXT "not one of")
   agglo_example_test(compress-bad-speed agglo-compress ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT wall_speed)
   agglo_example_test(compress-bad-deformation agglo-compress ARGS --max-deformation 2 EXPECT_FAIL ERROR_TEXT max_deformation)
   agglo_example_test(compress-bad-dt agglo-compress ARGS --dt-fraction 0 EXPECT_FAIL ERROR_TEXT dt_fraction)

@@ -14,12 +14,18 @@ namespace agglo::cli {
 struct compression_choices {
     std::string rolling = "constant";  // constant | spring-dashpot | none
     std::string bonded_contacts = "parallel";
+    std::string time_step = "rayleigh";
 };
 
 inline void bind_compression_options(parser& cli, compression_params& c, compression_choices& choice) {
     cli.option("--wall-speed", "V", "speed of the upper wall, m/s", &c.wall_speed);
     cli.option("--max-deformation", "F", "stop at this displacement / initial height, (0, 1)", &c.max_deformation);
-    cli.option("--dt-fraction", "F", "time step / smallest Rayleigh time, (0, 1]", &c.dt_fraction);
+    cli.option("--dt-fraction", "F", "time step / smallest Rayleigh time (or / stiffness step), (0, 1]",
+               &c.dt_fraction);
+    cli.choice("--time-step", {"rayleigh", "stiffness"},
+               "what --dt-fraction is a fraction of: the smallest Rayleigh time (the paper), or the stiffness-based "
+               "step of the bonds and contacts acting now, recomputed as the load changes",
+               &choice.time_step);
     cli.option("--output-interval", "S", "time between force samples, s", &c.output_interval);
     cli.flag("--stop-after-break", "stop --stop-margin after the primary breakage", &c.stop_after_break);
     cli.option("--stop-margin", "F", "extra displacement / initial height after the breakage", &c.stop_margin);
@@ -53,6 +59,7 @@ inline void finish_compression_options(compression_params& c, const compression_
     c.particle_wall = c.particle_particle;
     c.bonded_contacts =
         choice.bonded_contacts == "parallel" ? bonded_contact_model::parallel : bonded_contact_model::excluded;
+    c.time_step = choice.time_step == "stiffness" ? time_step_rule::stiffness : time_step_rule::rayleigh;
 }
 
 }  // namespace agglo::cli

@@ -61,6 +61,9 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
         .add("bonded_contacts", info.bonded_contacts)
         .add("wall_speed_m_per_s", run.params().wall_speed)
         .add("dt_fraction", run.params().dt_fraction)
+        .add("time_step_rule", run.params().time_step == time_step_rule::stiffness ? "stiffness" : "rayleigh")
+        .add("mean_dt_s", run.steps() > 0 ? run.time() / static_cast<double>(run.steps()) : run.dt())
+        .add("rayleigh_time_s", run.rayleigh_time())
         .add("particle_density_kg_per_m3", run.params().particle.density)
         .add("mixing_ratio", info.mixing_ratio)
         .add("seed", info.seed);

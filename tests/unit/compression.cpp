@@ -141,7 +141,9 @@ TEST_CASE("compression: the walls start touching the agglomerate, and bad parame
 
 TEST_CASE("compression: a run resumed from a checkpoint continues exactly as the uninterrupted one") {
     const auto& agg = small_agglomerate();
-    const auto params = fast_params();
+    auto params = fast_params();
+    params.time_step = GENERATE(agglo::time_step_rule::rayleigh, agglo::time_step_rule::stiffness);
+    if (params.time_step == agglo::time_step_rule::stiffness) params.dt_fraction = 0.5;
     const auto whole = compressed<agglo::musen_hertz_mindlin>(params);
     REQUIRE(whole.breakage().detected);
 
@@ -193,4 +195,43 @@ TEST_CASE("compression: a time step past the stability limit stops the run with 
         CHECK(std::isfinite(s.force));
         CHECK(std::isfinite(s.kinetic_energy));
     }
+}
+
+TEST_CASE("compression: the stiffness-based step follows the load, and holds where the Rayleigh step blew up") {
+    // With the binder 1000 times stiffer the Rayleigh rule at dt = T_R blows up (the test above); the stiffness rule
+    // at 0.8 of its step takes the bonds into account and runs to the breakage, at a step below the Rayleigh time.
+    auto params = fast_params();
+    params.binder.youngs_modulus *= 1000.0;
+    params.binder.tensile_strength = params.binder.shear_strength = 5e8;
+    params.dt_fraction = 0.8;
+    params.time_step = agglo::time_step_rule::stiffness;
+    const auto stiff = compressed<agglo::musen_hertz_mindlin>(params);
+    INFO("stiff binder: last step " << stiff.dt() << " s, Rayleigh time " << stiff.rayleigh_time() << " s");
+    CHECK(stiff.breakage().detected);
+    CHECK(stiff.dt() < 0.8 * stiff.rayleigh_time());
+
+    // The paper's binder: soft bonds, and a step that starts from them alone and shrinks as the wall loads the
+    // contacts and sets particles moving (the cap for contacts about to form). The energy balance closes to the
+    // leapfrog error of the larger steps: measured 2.7e-3 at a mean step of 0.65 T_R, 6.5 times the fixed-step test's
+    // at the top (2e-3 there, O(dt^2) would allow 40 times more); 5e-3 still fails without the damping term (above
+    // 1e-2 of the work).
+    auto soft_params = fast_params();
+    soft_params.time_step = agglo::time_step_rule::stiffness;
+    soft_params.dt_fraction = 0.8;
+    agglo::uniaxial_compression<agglo::musen_hertz_mindlin> soft(small_agglomerate().spheres,
+                                                                  small_agglomerate().bonds, soft_params);
+    const double first = soft.dt();
+    double smallest = first;
+    while (!soft.finished()) {
+        soft.step();
+        smallest = std::min(smallest, soft.dt());
+    }
+    const double mean = soft.time() / static_cast<double>(soft.steps());
+    INFO("paper binder: first step " << first << " s, smallest " << smallest << " s, mean " << mean
+                                     << " s, Rayleigh time " << soft.rayleigh_time() << " s, energy balance "
+                                     << soft.energy_balance_error());
+    CHECK(soft.breakage().detected);
+    CHECK(smallest < 0.9 * first);
+    CHECK(mean > 0.1 * soft.rayleigh_time());
+    CHECK(soft.energy_balance_error() < 5e-3);
 }

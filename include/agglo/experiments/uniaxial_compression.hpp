@@ -5,7 +5,9 @@
 // fixed lower wall touching the lowest particle and an upper wall touching the highest one, moving down at constant
 // speed; the contact law (a compile-time parameter, MUSEN's Hertz-Mindlin with constant rolling torque by default)
 // acts between particles (beside an intact bond too, by default: bonded_contact_model) and with the walls. Leapfrog
-// integration with dt = dt_fraction x the smallest Rayleigh time. The run stops at max_deformation of the initial
+// integration with dt = dt_fraction x the smallest Rayleigh time, or (time_step_rule::stiffness) dt_fraction x the
+// stiffness-based step of the bonds and contacts acting now (integrate/stiffness_timestep.hpp), recomputed every
+// stiffness_interval steps as the load stiffens the contacts. The run stops at max_deformation of the initial
 // height, or, when asked, a margin after the primary breakage; a run that blows up is stopped with the cause
 // (integrate/stability_guard.hpp, every 100 steps).
 //
@@ -48,6 +50,7 @@
 #include "agglo/fragments/fragments.hpp"
 #include "agglo/integrate/leapfrog.hpp"
 #include "agglo/integrate/stability_guard.hpp"
+#include "agglo/integrate/stiffness_timestep.hpp"
 #include "agglo/integrate/timestep.hpp"
 #include "agglo/io/binary_archive.hpp"
 #include "agglo/spatial/pair_list.hpp"
@@ -64,6 +67,10 @@ namespace agglo {
 // within a few per cent of deformation (docs/design.md).
 enum class bonded_contact_model { parallel, excluded };
 
+// What dt_fraction is a fraction of: the smallest Rayleigh time of the particles (the paper's rule, fixed for the
+// run), or the stiffness-based step of the springs acting now (PFC's and Yade's rule, follows the load).
+enum class time_step_rule { rayleigh, stiffness };
+
 // Defaults: the paper's Tables 1 and 3 and section 2.2; restitution and binder Poisson ratio are not in the paper
 // (physics.md section 1).
 struct compression_params {
@@ -74,7 +81,8 @@ struct compression_params {
     solid_bond_parameters binder{4e8, 0.3, 5e7, 5e7, 0.0};  // HPMC: E, nu, tensile and shear strength (Pa), damping
     double wall_speed = 0.02;          // m/s, > 0
     double max_deformation = 0.35;     // stop at this wall displacement / initial height, (0, 1)
-    double dt_fraction = 0.1;          // time step / smallest Rayleigh time, (0, 1]
+    double dt_fraction = 0.1;          // time step / smallest Rayleigh time (or / stiffness step), (0, 1]
+    time_step_rule time_step = time_step_rule::rayleigh;
     double output_interval = 0.4e-3;   // s between recorded samples of the force curve, > 0
     bool stop_after_break = false;     // stop stop_margin after the primary breakage instead of at max_deformation
     double stop_margin = 0.02;         // extra displacement / initial height after the breakage, >= 0
@@ -150,6 +158,7 @@ public:
         walls_.emplace_back(vec3(0, 0, z_lo), vec3::UnitZ(), wall_material);
         walls_.emplace_back(vec3(0, 0, z_hi), -vec3::UnitZ(), wall_material, vec3(0, 0, -params_.wall_speed));
 
+        r_min_ = r_min;
         const double skin = params_.skin_fraction * r_min;
         pairs_ = pair_list<history>(skin);
         wall_contacts_ = wall_contact_list<history>(skin);
@@ -160,8 +169,10 @@ public:
             bond_volume_.push_back(b.volume);
         }
         broken_flag_.assign(bonds.size(), 0);
-        dt_ = params_.dt_fraction * rayleigh_time(params_.particle, r_min);
+        rayleigh_time_ = agglo::rayleigh_time(params_.particle, r_min);
+        dt_ = params_.dt_fraction * rayleigh_time_;
         integrator_ = leapfrog(dt_);
+        if (params_.time_step == time_step_rule::stiffness) update_time_step();
         samples_.push_back(compression_sample{});
         next_output_ = params_.output_interval;
     }
@@ -171,7 +182,10 @@ public:
         bool any_break = false;
         // Bonds break on the positions at the start of the step: that moment is the breakage, as in the break log.
         const double time_before = integrator_.time(), work_before = wall_work();
-        const double kick = integrator_.steps() == 0 ? 0.5 * dt_ : dt_;
+        if (params_.time_step == time_step_rule::stiffness && integrator_.steps() % stiffness_interval == 0 &&
+            integrator_.steps() > 0)
+            update_time_step();
+        const double kick = integrator_.kick();
         agglo::contact_energy step_energy;
         dissipative_.reset(state_.size());
         integrator_.step(state_, [&](particle_state<true>& s) {
@@ -282,7 +296,10 @@ public:
     [[nodiscard]] const particle_state<true>& state() const noexcept { return state_; }
     [[nodiscard]] const bond_state& bonds() const noexcept { return bonds_; }
     [[nodiscard]] std::span<const plane_wall> walls() const noexcept { return walls_; }
+    // The step the next step() takes, s (under time_step_rule::stiffness it changes during the run).
     [[nodiscard]] double dt() const noexcept { return dt_; }
+    // The smallest Rayleigh time of the particles, s: what time_step_rule::rayleigh takes dt_fraction of.
+    [[nodiscard]] double rayleigh_time() const noexcept { return rayleigh_time_; }
     [[nodiscard]] double time() const noexcept { return integrator_.time(); }
     [[nodiscard]] std::uint64_t steps() const noexcept { return integrator_.steps(); }
     [[nodiscard]] double initial_height() const noexcept { return initial_height_; }
@@ -317,7 +334,7 @@ public:
     }
 
 private:
-    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707231ULL ^ sizeof(history);
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707232ULL ^ sizeof(history);
 
     // Positions, velocities and spins (forces are recomputed by every step), the walls, the bonds, the contact
     // histories of the touching pairs keyed by pair, the energy account and the record. The pair lists are rebuilt
@@ -330,7 +347,8 @@ private:
         std::vector<vec3> w(run.state_.angular_velocities().begin(), run.state_.angular_velocities().end());
         double time = run.integrator_.time();
         std::uint64_t steps = run.integrator_.steps();
-        a(x, v, w, time, steps, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_, run.energy_,
+        double previous_dt = run.integrator_.previous_dt();
+        a(x, v, w, time, steps, run.dt_, previous_dt, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_, run.energy_,
           run.max_force_, run.next_output_, run.initial_stored_energy_, run.activation_energy_, run.breaks_booked_,
           run.samples_, run.breakage_);
         struct keyed {
@@ -354,7 +372,8 @@ private:
             std::copy(x.begin(), x.end(), run.state_.positions().begin());
             std::copy(v.begin(), v.end(), run.state_.velocities().begin());
             std::copy(w.begin(), w.end(), run.state_.angular_velocities().begin());
-            run.integrator_.restore(time, steps);
+            run.integrator_.set_dt(run.dt_);
+            run.integrator_.restore(time, steps, previous_dt);
             run.pairs_.clear_exclusions();
             if (run.params_.bonded_contacts == bonded_contact_model::excluded)
                 for (std::size_t k = 0; k < run.bonds_.size(); ++k)
@@ -428,6 +447,28 @@ private:
     // (integrate/stability_guard.hpp) checks for non-finite values, particles thrown far out and kinetic energy above
     // ten times all the energy that entered. Cost: one pass over the particles per guard_interval steps.
     static constexpr std::uint64_t guard_interval = 100;
+
+    // Under time_step_rule::stiffness: the step from the springs acting now, every stiffness_interval steps. Often
+    // enough that the wall can only deepen the loaded contacts a little in between (at 1 m/s and 1e-7 s steps, 1 um,
+    // against overlaps of micrometres under load), rarely enough to cost a few per cent of the force evaluations.
+    // Contacts that form in between have no stiffness yet, so the step is also kept below the critical step of an
+    // impact at the fastest closing speed there is (the wall's plus twice the fastest particle's; timestep.hpp,
+    // hertz_critical_step at the smallest sphere): without it the first steps, taken from the soft bonds alone, let
+    // the arriving wall sink into the top sphere.
+    static constexpr std::uint64_t stiffness_interval = 10;
+    void update_time_step() {
+        const double springs = stiffness_time_step(state_, bonds_, bond_law_, pairs_, std::span<const plane_wall>(walls_),
+                                                   wall_contacts_, materials_);
+        double fastest = 0.0;
+        for (const auto& v : state_.velocities()) fastest = std::max(fastest, v.squaredNorm());
+        const double closing = params_.wall_speed + 2.0 * std::sqrt(fastest);
+        const double m_min = params_.particle.density * sphere_volume(r_min_);
+        const double impacts =
+            std::min(hertz_critical_step(materials_(0, 0), 0.5 * r_min_, 0.5 * m_min, closing),
+                     hertz_critical_step(materials_(0, walls_[0].material()), r_min_, m_min, closing));
+        dt_ = params_.dt_fraction * std::min(springs, impacts);
+        integrator_.set_dt(dt_);
+    }
     void check_stability() const {
         stability_guard_params p;
         p.escape_radius = 100.0 * initial_height_;
@@ -456,7 +497,7 @@ private:
     dissipative_contact_terms dissipative_;  // this step's dissipative contact forces, per particle
     std::size_t broken_count_ = 0;
     leapfrog integrator_{1.0};
-    double dt_ = 0.0;
+    double dt_ = 0.0, rayleigh_time_ = 0.0, r_min_ = 0.0;
     contact_energy_totals energy_;
     double particle_volume_ = 0.0, mass_ = 0.0, initial_height_ = 0.0;
     double max_force_ = 0.0, next_output_ = 0.0, initial_stored_energy_ = 0.0, activation_energy_ = 0.0;

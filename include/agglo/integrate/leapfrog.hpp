@@ -2,6 +2,9 @@
 //     v(t + dt/2) = v(t - dt/2) + dt F(t) / m,    x(t + dt) = x(t) + dt v(t + dt/2)
 // and likewise w += dt M / I for the spin (spheres need no orientation). The very first step kicks by dt/2 only, so
 // that velocities given at t = 0 become half-step velocities. Second order in dt for position-dependent forces.
+// The step may change between steps (set_dt, for an adaptive rule such as integrate/stiffness_timestep.hpp): the
+// kick after a change from dt_old to dt is (dt_old + dt) / 2, which spans from the old half step to the new one and
+// keeps the scheme second order (the variable-step Stoermer-Verlet form).
 // Velocity-dependent forces (damping, friction increments) see the stored velocities, which lag by dt/2: that is
 // the usual DEM choice and is first order in the damping term only.
 //
@@ -23,13 +26,29 @@ public:
     explicit leapfrog(double dt) : dt_(dt) { require_positive("dt", dt); }
 
     [[nodiscard]] double dt() const noexcept { return dt_; }
+    // The step the next step() takes; the previous one is kept for its kick.
+    void set_dt(double dt) {
+        require_positive("dt", dt);
+        dt_ = dt;
+    }
+    // The velocity increment of the next step() is kick() x F / m.
+    [[nodiscard]] double kick() const noexcept { return steps_ == 0 ? 0.5 * dt_ : 0.5 * (previous_dt_ + dt_); }
     [[nodiscard]] double time() const noexcept { return time_; }
     [[nodiscard]] std::uint64_t steps() const noexcept { return steps_; }
     // Continue a run from a checkpoint: the stored velocities are then already half-step ones.
     void restore(double time, std::uint64_t steps) noexcept {
         time_ = time;
         steps_ = steps;
+        previous_dt_ = dt_;
     }
+    // The same for a run whose step changed: `previous_dt` is the step that produced the stored state.
+    void restore(double time, std::uint64_t steps, double previous_dt) {
+        require_positive("previous_dt", previous_dt);
+        time_ = time;
+        steps_ = steps;
+        previous_dt_ = previous_dt;
+    }
+    [[nodiscard]] double previous_dt() const noexcept { return previous_dt_; }
 
     template <ParticleState S, class ComputeForces>
     void step(S& state, ComputeForces&& compute_forces) {
@@ -42,7 +61,7 @@ public:
         }
         compute_forces(state);
 
-        const double kick = steps_ == 0 ? 0.5 * dt_ : dt_;
+        const double kick = this->kick();
         auto x = state.positions();
         auto v = state.velocities();
         auto inv_m = state.inverse_masses();
@@ -57,11 +76,13 @@ public:
             for (std::size_t i = 0; i < n; ++i) w[i] += (kick * inv_i[i]) * t[i];
         }
         time_ += dt_;
+        previous_dt_ = dt_;
         ++steps_;
     }
 
 private:
     double dt_;
+    double previous_dt_ = dt_;
     double time_ = 0.0;
     std::uint64_t steps_ = 0;
 };

@@ -87,6 +87,7 @@ struct study_settings {
         .add("wall_speed_m_per_s", c.wall_speed)
         .add("max_deformation", c.max_deformation)
         .add("dt_fraction", c.dt_fraction)
+        .add("time_step_rule", c.time_step == time_step_rule::stiffness ? "stiffness" : "rayleigh")
         .add("output_interval_s", c.output_interval)
         .add("stop_after_break", c.stop_after_break)
         .add("stop_margin", c.stop_margin)

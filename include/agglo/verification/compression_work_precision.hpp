@@ -3,6 +3,8 @@
 // setting of the same agglomerate.
 //
 //   dt_fraction     time step / smallest Rayleigh time (the paper: 0.1)
+//   stiffness       the same fraction of the stiffness-based step instead (integrate/stiffness_timestep.hpp,
+//                   PFC's and Yade's rule), which follows the load: larger while the contacts are light
 //   wall_speed      m/s (the paper: 0.02); fewer steps in proportion
 //   density_scale   particle density x this factor: dt grows as its square root at the same wall speed. Inertia
 //                   grows by the same factor, so this is the same trade as a faster wall (the dimensionless wall
@@ -46,6 +48,7 @@ struct compression_setting {
     double dt_fraction = 0.1;
     double wall_speed = 0.02;  // m/s
     double density_scale = 1.0;
+    time_step_rule time_step = time_step_rule::rayleigh;
 
     void validate() const {
         if (label.empty()) throw invalid_parameter("label", "empty");
@@ -78,6 +81,8 @@ struct compression_outcome {
     for (double f : {0.2, 0.3, 0.5}) s.push_back({"dt" + agglo::detail::format_number(f), f, 0.02, 1.0});
     for (double v : {0.05, 0.1, 0.2, 0.5}) s.push_back({"v" + agglo::detail::format_number(v), 0.1, v, 1.0});
     for (double d : {10.0, 100.0}) s.push_back({"rho" + agglo::detail::format_number(d), 0.1, 0.02, d});
+    for (double f : {0.2, 0.4, 0.8})
+        s.push_back({"k" + agglo::detail::format_number(f), f, 0.02, 1.0, time_step_rule::stiffness});
     return s;
 }
 
@@ -89,6 +94,7 @@ struct compression_outcome {
     base.dt_fraction = s.dt_fraction;
     base.wall_speed = s.wall_speed;
     base.particle.density *= s.density_scale;
+    base.time_step = s.time_step;
     return base;
 }
 
@@ -196,7 +202,8 @@ inline double curve_difference(const compression_outcome& c, const compression_o
                                 "[0, " + agglo::detail::format_number(static_cast<double>(settings.size())) + ")");
     check_report r;
     data_table t{"work_precision_compression",
-                 {"setting", "dt_fraction", "wall_speed_m_per_s", "density_scale", "steps", "particle_steps",
+                 {"setting", "dt_fraction", "stiffness_rule", "wall_speed_m_per_s", "density_scale", "steps",
+                  "particle_steps",
                   "runtime_s", "speed_up", "elastic_curve_error", "curve_error", "max_force_error", "breakage_energy_error",
                   "deformation_error", "max_force_N", "breakage_energy_J", "deformation_at_break"},
                  {}};
@@ -204,7 +211,9 @@ inline double curve_difference(const compression_outcome& c, const compression_o
     for (std::size_t k = 0; k < settings.size(); ++k) {
         const compression_outcome& c = outcomes[k];
         const compression_errors e = compression_error(c, ref);
-        t.add_row({static_cast<double>(k), settings[k].dt_fraction, settings[k].wall_speed, settings[k].density_scale,
+        t.add_row({static_cast<double>(k), settings[k].dt_fraction,
+                   settings[k].time_step == time_step_rule::stiffness ? 1.0 : 0.0, settings[k].wall_speed,
+                   settings[k].density_scale,
                    c.steps, c.steps * c.particles, c.runtime_s, ref.runtime_s / c.runtime_s, e.elastic_curve, e.curve, e.max_force,
                    e.breakage_energy, e.deformation, c.max_force, c.breakage_energy,
                    c.breakage_displacement / c.initial_height});

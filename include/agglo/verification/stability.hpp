@@ -4,7 +4,8 @@
 //                            omega dt < 2): a bonded pair's axial, shear-rotation, bending and torsion modes, a
 //                            sphere pressed onto a plane (Hertz, linearised at the preload) and its coupled
 //                            tangential-rotational mode (Mindlin, sticking: omega^2 = S_t (1/m + l^2/I));
-//                            the limit of a bonded cluster against its stiffest pair; the guard stopping a run
+//                            the limit of a bonded cluster against its stiffest pair and against the stiffness-based
+//                            step (integrate/stiffness_timestep.hpp), which must lie below it; the guard stopping a run
 //                            past the limit before any value becomes non-finite
 //   stress_checks            far outside the paper's parameters: a wall 1e3 x stiffer than steel, a binder 1e3 x
 //                            softer than HPMC, particles of 1 um and 10 cm, spheres started overlapping by up to half
@@ -40,6 +41,7 @@
 #include "agglo/forces/contact_forces.hpp"
 #include "agglo/integrate/leapfrog.hpp"
 #include "agglo/integrate/stability_guard.hpp"
+#include "agglo/integrate/stiffness_timestep.hpp"
 #include "agglo/integrate/timestep.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/verification/bonds.hpp"
@@ -317,6 +319,24 @@ inline bool preload_stable(const preload_setup& p, double factor) {
                          comparison::at_most},
                         f * pair_limit));
     table.add_row({case_index++, pair_limit, f * pair_limit, f});
+    {
+        // The stiffness-based step (integrate/stiffness_timestep.hpp) must be a safe step for the same cluster.
+        const particle_state<true> s(c.spheres, glass.density);
+        const bond_state bonds(c.spheres, c.pairs, 0.4);
+        pair_list<> pairs(1e-5);
+        const wall_contact_list<> no_walls(1e-5);
+        const double stiffness_step =
+            stiffness_time_step(s, bonds, law, pairs, {}, no_walls, material_table(glass, {}));
+        report.add(evaluate({"stability.stiffness_step_below_cluster_limit",
+                             {{"particles", 20.0}, {"bonds", static_cast<double>(c.pairs.size())}},
+                             stiffness_step,
+                             "the global-stiffness rule (PFC, Yade): min over particles and axes of sqrt(m / K), "
+                             "sqrt(I / K_rot); Gershgorin puts a scalar network's limit sqrt(2) above it",
+                             1e-3,
+                             "bisection resolution 1e-4 of the limit",
+                             comparison::at_least},
+                            f * pair_limit));
+    }
     std::string message;
     bool finite = false;
     const bool survived = cluster_run(1.5 * pair_limit, true, &message, &finite);

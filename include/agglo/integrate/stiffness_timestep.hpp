@@ -1,0 +1,159 @@
+// Stiffness-based time step: the "global stiffness" rule of PFC (Itasca) and Yade's GlobalStiffnessTimeStepper,
+// from the springs acting on each particle now instead of from its material alone (the Rayleigh step, timestep.hpp).
+//
+// For every particle i and axis x the stiffnesses of the springs on it are summed (n the unit normal of a spring,
+// l its lever arm from the particle's centre, here the particle's radius):
+//     translation   K_x     = sum (k_n n_x^2 + k_t (1 - n_x^2))
+//     rotation      K_rot,x = sum ((k_t l^2 + k_bend) (1 - n_x^2) + k_twist n_x^2)
+// and the step is
+//     dt_stiffness = min over i and x of  sqrt(m_i / K_x),  sqrt(I_i / K_rot,x).
+// Why sqrt(m / K) and not the lone oscillator's 2 sqrt(m / K): neighbours move too. For a network of scalar springs
+// Gershgorin's theorem on M^-1 K bounds its largest eigenvalue by max_i 2 K_i / m_i, so leapfrog (stable iff
+// omega dt < 2) is stable below sqrt(2) min_i sqrt(m_i / K_i): this rule keeps a margin of sqrt(2) there. In 3-D, with
+// the shear-rotation coupling, the per-axis sums are the heuristic of PFC and Yade; tests compare the rule with the
+// measured limit of bonded clusters (verification/stability.hpp).
+//
+// The springs: a solid bond's four stiffnesses (bonds/solid_bond.hpp); a Hertz-Mindlin contact's tangent stiffnesses
+// at its present overlap delta, S_n = 2 E* a and S_t = 8 G* a with a = sqrt(R* delta) (the contact laws'
+// own); a wall contact likewise, on the particle alone. A rolling spring (spring_dashpot_rolling:
+// k_r = 2.25 mu_r^2 R*^2 S_n) is left out: with the paper's mu_r = 0.05 it is below 1e-2 of k_t l^2. Dashpots are left
+// out too: a damping ratio zeta lowers the limit by sqrt(1 + zeta^2) - zeta (0.82 at the paper's restitution 0.5),
+// which the fraction the user takes of dt_stiffness must cover (Yade's default fraction is 0.8).
+// The step follows the overlaps, so a caller recomputes it as the load changes; it is +inf where nothing touches.
+// A contact that forms between two evaluations has no stiffness in the last one, so a caller also keeps the step
+// below that of an impact at the fastest closing speed (timestep.hpp, hertz_critical_step), as uniaxial_compression
+// does.
+// Cost: O(N + contacts + bonds) per evaluation.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "agglo/bonds/bond_state.hpp"
+#include "agglo/bonds/solid_bond.hpp"
+#include "agglo/contact/materials.hpp"
+#include "agglo/core/concepts.hpp"
+#include "agglo/core/error.hpp"
+#include "agglo/core/vec.hpp"
+#include "agglo/spatial/pair_list.hpp"
+#include "agglo/walls/plane_wall.hpp"
+
+namespace agglo {
+
+struct spring_stiffness {
+    double normal = 0.0;   // k_n, N/m
+    double shear = 0.0;    // k_t, N/m
+    double bending = 0.0;  // k_bend, N m/rad
+    double torsion = 0.0;  // k_twist, N m/rad
+};
+
+// A Hertz-Mindlin contact's tangent stiffnesses at overlap delta (m) > 0.
+[[nodiscard]] inline spring_stiffness hertz_mindlin_stiffness(const pair_properties& p, double effective_radius,
+                                                              double overlap) noexcept {
+    const double contact_radius = std::sqrt(effective_radius * overlap);
+    return {2.0 * p.effective_youngs_modulus * contact_radius, 8.0 * p.effective_shear_modulus * contact_radius};
+}
+
+class global_stiffness {
+public:
+    explicit global_stiffness(std::size_t particles = 0) { reset(particles); }
+
+    void reset(std::size_t particles) {
+        translation_.assign(particles, vec3::Zero());
+        rotation_.assign(particles, vec3::Zero());
+    }
+    [[nodiscard]] std::size_t size() const noexcept { return translation_.size(); }
+
+    // A spring on particle i along the unit normal n with lever arm `lever` (m).
+    void add(std::size_t i, const vec3& n, const spring_stiffness& k, double lever) {
+        const vec3 along = n.cwiseProduct(n);
+        const vec3 across = vec3::Ones() - along;
+        translation_[i] += k.normal * along + k.shear * across;
+        rotation_[i] += (k.shear * lever * lever + k.bending) * across + k.torsion * along;
+    }
+    // A spring between particles i and j acts on both.
+    void add(std::size_t i, std::size_t j, const vec3& n, const spring_stiffness& k, double lever_i,
+             double lever_j) {
+        add(i, n, k, lever_i);
+        add(j, n, k, lever_j);
+    }
+
+    // min over particles and axes of sqrt(m / K) and sqrt(I / K_rot) (s); +inf where no spring acts. Fixed particles
+    // (inverse mass zero) do not limit the step.
+    template <ParticleState S>
+    [[nodiscard]] double step(const S& state) const {
+        if (std::ranges::size(state.inverse_masses()) != size())
+            throw invalid_parameter("particles", static_cast<double>(std::ranges::size(state.inverse_masses())),
+                                    "the count the stiffnesses were summed for (" +
+                                        detail::format_number(static_cast<double>(size())) + ")");
+        double smallest2 = std::numeric_limits<double>::infinity();
+        const auto inverse_mass = state.inverse_masses();
+        for (std::size_t i = 0; i < size(); ++i) {
+            const double largest = translation_[i].maxCoeff() * inverse_mass[i];
+            if (largest > 0.0) smallest2 = std::min(smallest2, 1.0 / largest);
+        }
+        if constexpr (RotationalState<S>) {
+            const auto inverse_inertia = state.inverse_inertias();
+            for (std::size_t i = 0; i < size(); ++i) {
+                const double largest = rotation_[i].maxCoeff() * inverse_inertia[i];
+                if (largest > 0.0) smallest2 = std::min(smallest2, 1.0 / largest);
+            }
+        }
+        return std::sqrt(smallest2);
+    }
+
+private:
+    std::vector<vec3> translation_, rotation_;  // K_x, N/m, and K_rot,x, N m/rad, per particle
+};
+
+// dt_stiffness of a bonded packing now: its intact bonds, its touching particle pairs (those a pair_list holds with
+// overlap > 0) and its wall contacts. Every pair uses the properties of materials(0, 0) and every wall contact
+// materials(0, wall.material()) unless `material_ids` gives each particle's material.
+template <class S, class History>
+[[nodiscard]] double stiffness_time_step(const S& state, const bond_state& bonds, const solid_bond& bond_law,
+                                         const pair_list<History>& pairs, std::span<const plane_wall> walls,
+                                         const wall_contact_list<History>& wall_contacts,
+                                         const material_table& materials,
+                                         std::span<const material_id> material_ids = {}) {
+    const auto x = state.positions();
+    const auto r = state.radii();
+    const std::size_t n = std::ranges::size(x);
+    if (!material_ids.empty() && material_ids.size() != n)
+        throw invalid_parameter("material_ids", static_cast<double>(material_ids.size()),
+                                "empty or one per particle (" + detail::format_number(static_cast<double>(n)) + ")");
+    const auto material_of = [&](std::size_t i) { return material_ids.empty() ? material_id{0} : material_ids[i]; };
+    global_stiffness k(n);
+    for (std::size_t b = 0; b < bonds.size(); ++b) {
+        const std::size_t i = bonds.first(b), j = bonds.second(b);
+        const vec3 d = vec3(x[j]) - vec3(x[i]);
+        const double length = d.norm();
+        if (!(length > 0.0)) continue;
+        const bond_stiffness s = bond_law.stiffness(bonds.radius(b), bonds.reference_length(b));
+        k.add(i, j, d / length, {s.normal, s.shear, s.bending, s.torsion}, r[i], r[j]);
+    }
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+        const std::size_t i = pairs[p].i, j = pairs[p].j;
+        const vec3 d = vec3(x[j]) - vec3(x[i]);
+        const double length = d.norm();
+        const double overlap = r[i] + r[j] - length;
+        if (!(overlap > 0.0) || !(length > 0.0)) continue;
+        const double effective_radius = r[i] * r[j] / (r[i] + r[j]);
+        k.add(i, j, d / length,
+              hertz_mindlin_stiffness(materials(material_of(i), material_of(j)), effective_radius, overlap), r[i],
+              r[j]);
+    }
+    for (std::size_t w = 0; w < wall_contacts.wall_count() && w < walls.size(); ++w)
+        for (const std::uint32_t i : wall_contacts.particles(w)) {
+            const double overlap = r[i] - walls[w].signed_distance(vec3(x[i]));
+            if (!(overlap > 0.0)) continue;
+            k.add(i, walls[w].normal(),
+                  hertz_mindlin_stiffness(materials(material_of(i), walls[w].material()), r[i], overlap), r[i]);
+        }
+    return k.step(state);
+}
+
+}  // namespace agglo
