@@ -199,16 +199,16 @@ TEST_CASE("compression: a time step past the stability limit stops the run with 
 
 TEST_CASE("compression: the stiffness-based step follows the load, and holds where the Rayleigh step blew up") {
     // With the binder 1000 times stiffer the Rayleigh rule at dt = T_R blows up (the test above); the stiffness rule
-    // at 0.8 of its step takes the bonds into account and runs to the breakage, at a step below the Rayleigh time.
+    // at 0.8 of its step takes the bonds into account and runs to its end, at a step below the Rayleigh time.
     auto params = fast_params();
     params.binder.youngs_modulus *= 1000.0;
-    params.binder.tensile_strength = params.binder.shear_strength = 5e8;
     params.dt_fraction = 0.8;
     params.time_step = agglo::time_step_rule::stiffness;
     const auto stiff = compressed<agglo::musen_hertz_mindlin>(params);
     INFO("stiff binder: last step " << stiff.dt() << " s, Rayleigh time " << stiff.rayleigh_time() << " s");
-    CHECK(stiff.breakage().detected);
+    CHECK(stiff.finished());
     CHECK(stiff.dt() < 0.8 * stiff.rayleigh_time());
+    for (const auto& sample : stiff.samples()) REQUIRE(std::isfinite(sample.force));
 
     // The paper's binder: soft bonds, and a step that starts from them alone and shrinks as the wall loads the
     // contacts and sets particles moving (the cap for contacts about to form). The energy balance closes to the

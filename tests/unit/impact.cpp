@@ -87,6 +87,7 @@ struct wall_record {
     double max_overlap = 0.0, max_force = 0.0, min_force = 0.0, duration = 0.0;
     double max_friction_ratio = 0.0;                  // max |F_t| / (mu |F_n|) over the contact
     double normal_impulse = 0.0, tangential_impulse = 0.0;  // N s
+    double tensile_impulse = 0.0;                           // N s, of the normal force where it pulls
     agglo::vec3 v_after, w_after;
 };
 
@@ -118,6 +119,7 @@ wall_record wall_impact(const Law& law, const agglo::material& m, const agglo::m
         rec.min_force = std::min(rec.min_force, f.z());
         rec.normal_impulse += f.z() * dt;
         rec.tangential_impulse += f.x() * dt;
+        rec.tensile_impulse += std::max(0.0, -f.z()) * dt;
         if (f.z() != 0.0 && c.friction > 0.0)
             rec.max_friction_ratio =
                 std::max(rec.max_friction_ratio, std::hypot(f.x(), f.y()) / (c.friction * std::abs(f.z())));
@@ -366,4 +368,27 @@ TEST_CASE("kinetic energy lost in a damped oblique impact equals the booked diss
     CHECK(totals.damping > 0.0);
     CHECK(totals.friction > 0.0);
     CHECK(totals.dissipated() == Approx(lost).epsilon(3e-3));
+}
+
+// Chung & Ooi test 6 in miniature: a damped (e = 0.5) sphere sliding throughout its impact. With friction on the
+// elastic force (the default, MUSEN's) the tangential impulse is mu J_n, because the dashpot's impulse over a contact
+// is the integral of c(delta) d delta and vanishes: 1e-3 as in the test-4 case above. With friction on the total
+// force (LAMMPS's choice) it also acts on the tensile end of the dashpot, measured 6.7 % more; the check asks for
+// more than 3 %, and for the excess to be about twice the tensile share of J_n (to 10 %).
+TEST_CASE("sliding friction on the elastic normal force gives impulse mu J_n with a damped contact") {
+    const double r = 0.0025, speed = 3.9, angle = 80.0 * std::numbers::pi / 180.0, mu = 0.092;
+    const double m = alumina_c3.density * agglo::sphere_volume(r);
+    const double e_star = alumina_c3.youngs_modulus / (1.0 - 0.23 * 0.23);
+    const double v_n = speed * std::cos(angle), v_t = speed * std::sin(angle);
+    const double dt = hertz_impact(e_star, r, m, v_n).duration / 2000;
+    const agglo::interaction c{mu, 0.0, 0.5};
+    const auto elastic = wall_impact(agglo::hertz_mindlin{}, alumina_c3, rigid, c, r, v_n, v_t, dt);
+    CHECK(-elastic.tangential_impulse / elastic.normal_impulse == Approx(mu).epsilon(1e-3));
+    agglo::hertz_mindlin total_law;
+    total_law.tangential.limit = agglo::coulomb_limit::total;
+    const auto total = wall_impact(total_law, alumina_c3, rigid, c, r, v_n, v_t, dt);
+    const double excess = -total.tangential_impulse / (mu * total.normal_impulse) - 1.0;
+    INFO("excess " << excess << ", tensile share of J_n " << total.tensile_impulse / total.normal_impulse);
+    CHECK(excess > 0.03);
+    CHECK(excess == Approx(2.0 * total.tensile_impulse / total.normal_impulse).epsilon(0.1));
 }

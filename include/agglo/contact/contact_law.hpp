@@ -20,8 +20,9 @@
 //     Rolling:    rolling_response evaluate(const contact_kinematics&, const pair_properties&,
 //                                           const normal_response&, history_type&, double dt) const
 // (hertz.hpp is the shortest example). The critical friction force handed to the tangential stage is
-// mu |F_n| with F_n the total (elastic + damping, clamped if asked) normal force; the tangential force acts at the
-// contact point, giving torques -l_i n x F_t on i and -l_j n x F_t on j.
+// mu |F_n| with F_n the elastic normal force, or the total one (elastic + damping, clamped if asked) where the
+// tangential sub-law has a member `limit` set to coulomb_limit::total (tangential/mindlin.hpp says why); the
+// tangential force acts at the contact point, giving torques -l_i n x F_t on i and -l_j n x F_t on j.
 // Cost: the sum of the sub-laws' costs; no virtual calls, no allocation.
 #pragma once
 
@@ -101,6 +102,11 @@ template <class T>
 concept damping_with_clamp = requires(const T& d) {
     { d.prevent_attraction } -> std::convertible_to<bool>;
 };
+
+template <class T>
+concept tangential_with_limit_choice = requires(const T& t) {
+    { t.limit } -> std::convertible_to<coulomb_limit>;
+};
 }  // namespace detail
 
 template <class Normal, class Damping = none, class Tangential = none, class Rolling = none>
@@ -171,7 +177,11 @@ struct contact_law {
 
         if constexpr (!is_none_v<Tangential>) {
             tangential_input in;
-            in.critical_force = p.friction * std::abs(normal_force);
+            double limiting_force = normal_part.force;
+            if constexpr (detail::tangential_with_limit_choice<Tangential>) {
+                if (tangential.limit == coulomb_limit::total) limiting_force = normal_force;
+            }
+            in.critical_force = p.friction * std::abs(limiting_force);
             in.stiffness = tangential.stiffness(k, p, normal_part);
             if constexpr (!is_none_v<Damping>) in.damping_coefficient = damping.evaluate(k, p, in.stiffness);
             tangential_history scratch{};

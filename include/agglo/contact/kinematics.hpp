@@ -108,6 +108,9 @@ struct normal_response {
 };
 
 // What the tangential stage receives from the composer.
+// Which normal force sets the Coulomb limit: the elastic one (MUSEN) or elastic + damping (LAMMPS).
+enum class coulomb_limit { elastic, total };
+
 struct tangential_input {
     double stiffness = 0.0;            // S_t, N/m (from the tangential sub-law's own stiffness())
     double damping_coefficient = 0.0;  // dashpot coefficient for S_t, N s/m (0 without a damping sub-law)

@@ -9,7 +9,7 @@
 // stiffness-based step of the bonds and contacts acting now (integrate/stiffness_timestep.hpp), recomputed every
 // stiffness_interval steps as the load stiffens the contacts. The run stops at max_deformation of the initial
 // height, or, when asked, a margin after the primary breakage; a run that blows up is stopped with the cause
-// (integrate/stability_guard.hpp, every 100 steps).
+// (integrate/stability_guard.hpp, every 10 steps).
 //
 // Breakage: after every step in which bonds broke, the fragments over the intact bonds are found by union-find and
 // the paper's criterion is evaluated (fragments/breakage_criterion.hpp). The first time it holds is the primary
@@ -445,8 +445,9 @@ private:
 
     // A blow-up stops the run with the cause, never NaN in the outputs: every guard_interval steps the guard
     // (integrate/stability_guard.hpp) checks for non-finite values, particles thrown far out and kinetic energy above
-    // ten times all the energy that entered. Cost: one pass over the particles per guard_interval steps.
-    static constexpr std::uint64_t guard_interval = 100;
+    // ten times all the energy that entered. Cost: one pass over the particles per guard_interval steps, below 1 % of
+    // a step's force work; every 100 steps was too rare: past the limit a stiff binder's modes overflowed first.
+    static constexpr std::uint64_t guard_interval = 10;
 
     // Under time_step_rule::stiffness: the step from the springs acting now, every stiffness_interval steps. Often
     // enough that the wall can only deepen the loaded contacts a little in between (at 1 m/s and 1e-7 s steps, 1 um,

@@ -30,10 +30,10 @@
 //                      a first-order error whose coefficient tests/unit/impact.cpp measured as 0.9 at e = 0.2
 //   sliding limit      the restitution term (J_t = mu J_n carries J_n's error), plus delta_max / (2 r) for spins:
 //                      the torque's lever is r - delta/2 during the contact, the theory's r after it
-//   Coulomb bound      per step |F_t| <= mu |F_n| to 1e-12 (rounding). Over the impact the law's limit is
-//                      mu sum |F_n| dt, not mu J_n: with an unclamped dashpot the normal force turns tensile at the
-//                      end of a damped contact and friction keeps acting on |F_n| there, so J_t / (mu J_n) may
-//                      exceed 1 by twice the tensile share of J_n (tabulated as impulse_ratio, not asserted)
+//   Coulomb bound      per step |F_t| <= mu |F_n| to 1e-12 (rounding), F_n the elastic force the law's limit is
+//                      taken from (tangential/mindlin.hpp). Over a sliding impact that gives J_t = mu J_n: the
+//                      dashpot's impulse, the integral of c(delta) d delta over a contact, vanishes (impulse_ratio
+//                      is tabulated; a law limited by the total force exceeds 1 by twice the dashpot's tensile share)
 //   contact moments    about the contact point of a sphere on a plane or a fixed sphere, |I dw - r J_t| =
 //                      |sum (delta/2) F_t dt| <= (delta_max/2) sum |F_t| dt: tolerance delta_max / (2 r) times
 //                      sum |F_t| dt / |J_t| (1 while F_t keeps its sense; larger when the compliance reverses it)

@@ -142,7 +142,8 @@ struct impact_outcome {
     double peak_force = 0.0;          // largest normal force on i, N
     double min_normal_force = 0.0;    // most tensile normal force on i (< 0 with an unclamped dashpot), N
     double contact_time = 0.0;        // s
-    double max_friction_ratio = 0.0;  // max over steps of |F_t| / (mu |F_n|) (0 without friction)
+    double max_friction_ratio = 0.0;  // max over steps of |F_t| / (mu |F_n|), F_n the force of the law's Coulomb
+                                      // limit (elastic or total, tangential/mindlin.hpp); 0 without friction
     double tangential_impulse_sum =
         0.0;                       // sum over steps of |F_t| dt on i, N s (>= |J_t|; equal if F_t keeps its sense)
     double tensile_impulse = 0.0;  // sum over steps of max(0, -F_n) dt on i, N s
@@ -244,8 +245,15 @@ template <class Law>
         out.peak_force = std::max(out.peak_force, f_n);
         out.min_normal_force = std::min(out.min_normal_force, f_n);
         const double f_t = (f - f_n * normal).norm();
-        if (friction > 0.0 && f_n != 0.0)
-            out.max_friction_ratio = std::max(out.max_friction_ratio, f_t / (friction * std::abs(f_n)));
+        // The force was evaluated at `overlap`: its Hertz part is 4/3 E* sqrt(R*) delta^(3/2).
+        double limiting = overlap > 0.0 ? 4.0 / 3.0 * eff.properties.effective_youngs_modulus *
+                                              std::sqrt(eff.effective_radius) * overlap * std::sqrt(overlap)
+                                        : 0.0;
+        if constexpr (requires { law.tangential.limit; }) {
+            if (law.tangential.limit == coulomb_limit::total) limiting = f_n;
+        }
+        if (friction > 0.0 && limiting != 0.0)
+            out.max_friction_ratio = std::max(out.max_friction_ratio, f_t / (friction * std::abs(limiting)));
         out.tangential_impulse_sum += f_t * s.dt;
         out.tensile_impulse += std::max(0.0, -f_n) * s.dt;
         if (n > 0 && previous_overlap <= 0.0 && overlap > 0.0)

@@ -1,6 +1,11 @@
 // Mindlin's no-slip tangential stiffness with a Coulomb limit (Mindlin 1949; Tsuji, Tanaka & Ishida 1992; the
 // tangential sub-law of MUSEN and of LAMMPS's "tangential mindlin"; physics.md section 3):
-//     S_t = 8 G* a,   spring displacement xi stored per contact,   F_t = -S_t xi - eta_t v_t,   |F_t| <= mu |F_n|.
+//     S_t = 8 G* a,   spring displacement xi stored per contact,   F_t = -S_t xi - eta_t v_t,   |F_t| <= mu |F_n|,
+// F_n the elastic (Hertz) normal force by default, as MUSEN takes it; coulomb_limit = total takes the total force with
+// the dashpot's, as LAMMPS does. Why elastic: the restitution dashpot's coefficient depends on the overlap alone, so
+// its impulse over a whole contact, the integral of c(delta) d delta, is zero, and friction on the elastic force gives
+// a sliding impact the tangential impulse mu J_n of rigid-body theory (Chung & Ooi tests 6 and 8). On the total
+// force friction also acts on the tensile end of an unclamped dashpot: 6.7 % more at e = 0.5.
 // Each step xi is first turned into the current contact plane (its normal component removed and its length kept),
 // then advanced by v_t dt. When the trial force exceeds the Coulomb limit the contact slides: the force is scaled
 // onto the limit and xi is reset to the displacement whose spring force alone is that limit force, xi = -F_t / S_t.
@@ -35,6 +40,8 @@ struct mindlin_tangential {
         double energy = 0.0;               // S_t |xi|^2 / 2 at the end of the previous step, J
     };
     static constexpr double range_extension = 0.0;  // m
+
+    coulomb_limit limit = coulomb_limit::elastic;
 
     // S_t = 8 G* a, N/m.
     [[nodiscard]] AGGLO_DETAIL_FORCE_INLINE double stiffness(const contact_kinematics&, const pair_properties& p,
