@@ -216,9 +216,10 @@ void plot_compression(const std::vector<ver::data_table>& tables, const std::fil
     agglo::io::figure fig(2, 2);
     const auto runtime = log10_of(t->column("runtime_s"));
     const auto dt = t->column("dt_fraction"), v = t->column("wall_speed_m_per_s"), rho = t->column("density_scale");
-    const auto stiffness = t->column("stiffness_rule");
-    // Row 1, the paper's settings with dt changed by 1e-6, is the noise floor; row 0 the reference (no error).
-    const auto is_floor = [&](std::size_t k) { return k == 1 && std::abs(dt[1] / dt[0] - 1.0) < 1e-3; };
+    const auto stiffness = t->column("stiffness_rule"), floor_row = t->column("noise_floor");
+    // Row 0 is the reference (no error); the perturbed run is drawn as the noise floor it measures against its twin.
+    const auto is_floor = [&](std::size_t k) { return floor_row[k] != 0.0; };
+    const auto* noise = find_table(tables, "compression_noise_floor");
     const double lo = *std::min_element(runtime.begin(), runtime.end());
     const double hi = *std::max_element(runtime.begin(), runtime.end());
     int col = 0;
@@ -252,10 +253,13 @@ void plot_compression(const std::vector<ver::data_table>& tables, const std::fil
         series("density scaling", [&](std::size_t k) { return rho[k] != rho[0]; });
         const std::vector<double> bound_x{lo, hi}, one_percent{-2.0, -2.0};
         p.line(bound_x, one_percent, "1 %", {.colour = agglo::io::rgb8{150, 150, 150}, .line_width = 1.0});
-        if (error.size() > 1 && is_floor(1) && std::isfinite(error[1])) {
-            const std::vector<double> floor{error[1], error[1]};
-            p.line(bound_x, floor, "noise floor (dt x (1 + 1e-6))",
-                   {.colour = agglo::io::rgb8{90, 90, 90}, .line_width = 1.0});
+        if (noise != nullptr && !noise->rows.empty()) {
+            const double level = std::log10(noise->column(column).front());
+            if (std::isfinite(level)) {
+                const std::vector<double> floor{level, level};
+                p.line(bound_x, floor, "noise floor (paper vs dt x (1 + 1e-6))",
+                       {.colour = agglo::io::rgb8{90, 90, 90}, .line_width = 1.0});
+            }
         }
     }
     fig.save(file);
@@ -286,23 +290,19 @@ std::string compression_summary(const compression_sweep& sweep) {
     s += fmt::format("\nWithin 1 % of the reference in the elastic curve, the maximum force and the breakage energy: `{}` "
                      "is the fastest ({:.1f} times fewer particle-steps than the reference).\n",
                      sweep.settings[strict].label, sweep.outcomes.front().steps / sweep.outcomes[strict].steps);
-    for (std::size_t k = 0; k < sweep.settings.size(); ++k)
-        if (sweep.settings[k].label == "perturbed") {
-            const ver::compression_errors floor = ver::compression_error(sweep.outcomes[k], sweep.outcomes.front());
-            s += fmt::format("\nNoise floor: the paper's settings with dt changed by one part in a million differ from "
-                             "the reference by {:.2e} in the elastic curve, {:.2e} in the curve, {:.2e} in the maximum "
-                             "force, {:.2e} in the breakage energy and {:.2e} in the deformation at break: trajectories "
-                             "diverge once bonds break, and one agglomerate cannot tell settings apart more finely "
-                             "than this.\n",
-                             floor.elastic_curve, floor.curve, floor.max_force, floor.breakage_energy,
-                             floor.deformation);
-            const std::size_t best = ver::recommended_setting(sweep.outcomes, 0, 0.01, floor);
-            s += fmt::format("Elastic curve within 1 %, maximum force and breakage energy within 1 % or the noise "
-                             "floor: `{}` ({:.1f} times fewer particle-steps). Whether such a "
-                             "setting biases the breakage measures is a question for many agglomerates "
-                             "(docs/benchmarks.md).\n",
-                             sweep.settings[best].label, sweep.outcomes.front().steps / sweep.outcomes[best].steps);
-        }
+    if (const auto floor = ver::noise_floor(sweep.settings, sweep.outcomes)) {
+        s += fmt::format("\nNoise floor: the paper's settings with dt changed by one part in a million differ from the "
+                         "paper's by {:.2e} in the elastic curve, {:.2e} in the curve, {:.2e} in the maximum force, "
+                         "{:.2e} in the breakage energy and {:.2e} in the deformation at break: trajectories diverge "
+                         "once bonds break, and one agglomerate cannot tell settings apart more finely than this.\n",
+                         floor->elastic_curve, floor->curve, floor->max_force, floor->breakage_energy,
+                         floor->deformation);
+        const std::size_t best = ver::recommended_setting(sweep.outcomes, 0, 0.01, *floor);
+        s += fmt::format("Elastic curve within 1 %, maximum force and breakage energy within 1 % or the noise floor: "
+                         "`{}` ({:.1f} times fewer particle-steps than the reference). Whether such a setting biases "
+                         "the breakage measures is a question for many agglomerates (docs/benchmarks.md).\n",
+                         sweep.settings[best].label, sweep.outcomes.front().steps / sweep.outcomes[best].steps);
+    }
     return s;
 }
 

@@ -99,3 +99,34 @@ TEST_CASE("compression work-precision: the recommendation is the cheapest settin
     unbroken.max_force = unbroken.breakage_energy = unbroken.breakage_displacement = std::nan("");
     CHECK(std::isinf(ver::compression_error(unbroken, reference).max_force));
 }
+
+TEST_CASE("compression work-precision: the noise floor is the perturbed run against its twin, not the reference") {
+    // The reference is the finest run; the perturbed run's twin is the paper's settings. A perturbed run 2 % off the
+    // twin and 7 % off the reference must give a floor of 2 %, and no floor when either run is missing.
+    ver::compression_outcome reference;
+    reference.displacement = {0.0, 1e-4};
+    reference.force = {0.0, 1.0};
+    reference.detected = true;
+    reference.breakage_displacement = 1e-4;
+    reference.max_force = 1.0;
+    reference.breakage_energy = 5e-5;
+    reference.initial_height = 1e-3;
+    ver::compression_outcome twin = reference, perturbed = reference;
+    twin.max_force = 1.05;
+    perturbed.max_force = 1.05 * 1.02;
+    const auto settings = ver::standard_compression_settings();
+    REQUIRE(settings[1].label == ver::noise_twin_label);
+    REQUIRE(settings[2].label == ver::noise_floor_label);
+    const std::vector<ver::compression_outcome> outcomes{reference, twin, perturbed};
+    const std::vector<ver::compression_setting> first_three(settings.begin(), settings.begin() + 3);
+    const auto floor = ver::noise_floor(first_three, outcomes);
+    REQUIRE(floor.has_value());
+    CHECK(floor->max_force == Approx(0.02).epsilon(1e-12));
+    CHECK(ver::compression_error(perturbed, reference).max_force == Approx(0.071).epsilon(1e-12));
+    const auto report = ver::compression_work_precision(first_three, outcomes);
+    REQUIRE(report.tables.size() == 2);
+    CHECK(report.tables[0].column("noise_floor") == std::vector<double>{0.0, 0.0, 1.0});
+    CHECK(report.tables[1].column("max_force_error").front() == Approx(0.02).epsilon(1e-12));
+    const std::vector<ver::compression_setting> without_twin{settings[0], settings[2]};
+    CHECK_FALSE(ver::noise_floor(without_twin, {reference, perturbed}).has_value());
+}

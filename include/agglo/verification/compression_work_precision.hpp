@@ -21,7 +21,8 @@
 // A setting that did not break counts as infinitely wrong in the breakage measures. The primary breakage is a
 // threshold event in a system whose trajectories diverge once bonds break, so the breakage measures of one
 // agglomerate scatter between any two settings (a run whose dt differs by one part in a million, the "perturbed"
-// setting, measures that floor); their bias is a question for a study of many agglomerates (docs/benchmarks.md).
+// setting, measures that floor against its twin, the paper's settings); their bias is a question for a study of many
+// agglomerates (docs/benchmarks.md).
 // Before the first bond breaks the runs are deterministic and the elastic curve measures the settings themselves.
 //
 // recommended_setting() picks the fastest setting whose elastic_curve error is below a bound (1 %) and whose
@@ -33,6 +34,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,11 +75,15 @@ struct compression_outcome {
     double runtime_s = 0.0;  // wall time of the compression
 };
 
-// The paper's settings first (the reference unless told otherwise); the same with the time step changed by one
-// part in a million, whose differences are those of diverging trajectories alone (the noise floor of the breakage
-// measures); then the time step, the wall speed and the density, one at a time.
+// The finest setting first, the reference: half the paper's step. Then the paper's settings, and the same with the
+// time step changed by one part in a million, whose differences from the paper's are those of diverging trajectories
+// alone (the noise floor of the breakage measures); then the time step, the wall speed and the density, one at a
+// time, and the stiffness-based step.
+inline constexpr const char* noise_twin_label = "paper";
+inline constexpr const char* noise_floor_label = "perturbed";
 [[nodiscard]] inline std::vector<compression_setting> standard_compression_settings() {
-    std::vector<compression_setting> s{{"paper", 0.1, 0.02, 1.0}, {"perturbed", 0.1000001, 0.02, 1.0}};
+    std::vector<compression_setting> s{
+        {"dt0.05", 0.05, 0.02, 1.0}, {noise_twin_label, 0.1, 0.02, 1.0}, {noise_floor_label, 0.1000001, 0.02, 1.0}};
     for (double f : {0.2, 0.3, 0.5}) s.push_back({"dt" + agglo::detail::format_number(f), f, 0.02, 1.0});
     for (double v : {0.05, 0.1, 0.2, 0.5}) s.push_back({"v" + agglo::detail::format_number(v), 0.1, v, 1.0});
     for (double d : {10.0, 100.0}) s.push_back({"rho" + agglo::detail::format_number(d), 0.1, 0.02, d});
@@ -190,7 +196,21 @@ inline double curve_difference(const compression_outcome& c, const compression_o
     return e;
 }
 
-// The work-precision table: one row per setting, errors against outcomes[reference].
+// The noise floor: the errors of the perturbed setting against its twin, when both were run.
+[[nodiscard]] inline std::optional<compression_errors> noise_floor(const std::vector<compression_setting>& settings,
+                                                                   const std::vector<compression_outcome>& outcomes) {
+    const auto index = [&](const char* label) {
+        for (std::size_t k = 0; k < settings.size() && k < outcomes.size(); ++k)
+            if (settings[k].label == label) return k;
+        return settings.size();
+    };
+    const std::size_t floor = index(noise_floor_label), twin = index(noise_twin_label);
+    if (floor >= settings.size() || twin >= settings.size()) return std::nullopt;
+    return compression_error(outcomes[floor], outcomes[twin]);
+}
+
+// The work-precision table: one row per setting, errors against outcomes[reference], the noise-floor row marked;
+// and, when it was run, the noise floor itself (table compression_noise_floor).
 [[nodiscard]] inline check_report compression_work_precision(const std::vector<compression_setting>& settings,
                                                              const std::vector<compression_outcome>& outcomes,
                                                              std::size_t reference = 0) {
@@ -202,8 +222,8 @@ inline double curve_difference(const compression_outcome& c, const compression_o
                                 "[0, " + agglo::detail::format_number(static_cast<double>(settings.size())) + ")");
     check_report r;
     data_table t{"work_precision_compression",
-                 {"setting", "dt_fraction", "stiffness_rule", "wall_speed_m_per_s", "density_scale", "steps",
-                  "particle_steps",
+                 {"setting", "dt_fraction", "stiffness_rule", "noise_floor", "wall_speed_m_per_s", "density_scale",
+                  "steps", "particle_steps",
                   "runtime_s", "speed_up", "elastic_curve_error", "curve_error", "max_force_error", "breakage_energy_error",
                   "deformation_error", "max_force_N", "breakage_energy_J", "deformation_at_break"},
                  {}};
@@ -212,13 +232,22 @@ inline double curve_difference(const compression_outcome& c, const compression_o
         const compression_outcome& c = outcomes[k];
         const compression_errors e = compression_error(c, ref);
         t.add_row({static_cast<double>(k), settings[k].dt_fraction,
-                   settings[k].time_step == time_step_rule::stiffness ? 1.0 : 0.0, settings[k].wall_speed,
+                   settings[k].time_step == time_step_rule::stiffness ? 1.0 : 0.0,
+                   settings[k].label == noise_floor_label ? 1.0 : 0.0, settings[k].wall_speed,
                    settings[k].density_scale,
                    c.steps, c.steps * c.particles, c.runtime_s, ref.runtime_s / c.runtime_s, e.elastic_curve, e.curve, e.max_force,
                    e.breakage_energy, e.deformation, c.max_force, c.breakage_energy,
                    c.breakage_displacement / c.initial_height});
     }
     r.tables.push_back(std::move(t));
+    if (const auto floor = noise_floor(settings, outcomes)) {
+        data_table f{"compression_noise_floor",
+                     {"elastic_curve_error", "curve_error", "max_force_error", "breakage_energy_error",
+                      "deformation_error"},
+                     {}};
+        f.add_row({floor->elastic_curve, floor->curve, floor->max_force, floor->breakage_energy, floor->deformation});
+        r.tables.push_back(std::move(f));
+    }
     return r;
 }
 
