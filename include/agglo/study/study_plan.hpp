@@ -4,7 +4,7 @@
 // Every agglomerate draws from streams of its own, derived from the master seed and its index alone: the
 // microstructure engine is seeded by derive_seed(master, i), and a_i is the first uniform of a second engine derived
 // from that seed. No agglomerate reads a shared sequential stream, so neither the number of worker threads nor the
-// split into shards (one per batch-array task, or later one per MPI rank) can change any agglomerate.
+// split into shards (one per batch-array task) or dealt to MPI ranks can change any agglomerate.
 // Shards deal indices round robin (i = k, k + m, k + 2m, ...): a_i is independent of i, so each shard gets a fair
 // share of the slow small-particle agglomerates. Cost: O(1) per agglomerate.
 #pragma once

@@ -5,8 +5,9 @@
 // compressions where their checkpoints left them, with the same results bit for bit. The output folder carries
 // the settings' manifest (study.json): a folder of another study is refused.
 // A worker's result depends on its agglomerate's index alone (study_plan.hpp), never on the thread that ran it.
-// Sharding for batch arrays or MPI: shard k of m runs the indices i = k mod m, each shard into its own folder (or
-// one shared folder), and merge_study (study_merge.hpp) joins them; an MPI rank would be a shard.
+// Sharding for batch arrays: shard k of m runs the indices i = k mod m, each shard into its own folder (or one shared
+// folder), and merge_study (study_merge.hpp) joins them. Under MPI (examples/common/mpi_study.hpp) rank 0 deals
+// one-index shards on demand instead.
 // Cost: the agglomerates' compressions, spread over the workers; O(count) files.
 #pragma once
 
