@@ -255,7 +255,7 @@ TEST_CASE("clamping the normal force at zero raises the rebound above the reques
 // the Coulomb limit and never above it, and the tangential impulse is mu times the normal one. Round-off is the
 // only slack in the limit (1e-12 relative). The impulse ratio misses mu only in the first step or two, before the
 // spring has reached the limit: 1e-3 relative allows that.
-TEST_CASE("Chung & Ooi test 4, 80 degrees: sliding friction is capped at mu |F_n| and gives impulse ratio mu") {
+TEST_CASE("Chung & Ooi test 4, 80 degrees: sliding friction is capped at mu F_n and gives impulse ratio mu") {
     const double r = 0.0025, speed = 3.9, angle = 80.0 * std::numbers::pi / 180.0, mu = 0.092;
     const double m = alumina_c3.density * agglo::sphere_volume(r);
     const double e_star = alumina_c3.youngs_modulus / (1.0 - 0.23 * 0.23);
@@ -272,6 +272,22 @@ TEST_CASE("Chung & Ooi test 4, 80 degrees: sliding friction is capped at mu |F_n
     CHECK(rec.v_after.x() == Approx(v_t + rec.tangential_impulse / m).epsilon(1e-12));
     const double inertia = 0.4 * m * r * r;
     CHECK(rec.w_after.y() == Approx(-r * rec.tangential_impulse / inertia).epsilon(2e-3));
+
+    // The same impact damped (e = 0.5; Chung & Ooi test 6 in miniature). With friction on the elastic force (the
+    // default, MUSEN's) the tangential impulse is still mu J_n, because the dashpot's impulse over a contact is the
+    // integral of c(delta) d delta and vanishes: 1e-3 as above. With friction on the total force (LAMMPS's choice) it
+    // also acts on the tensile end of the dashpot, measured 6.7 % more; the check asks for more than 3 %, and for the
+    // excess to be twice the tensile share of J_n (to 10 %).
+    const agglo::interaction damped{mu, 0.0, 0.5};
+    const auto elastic = wall_impact(agglo::hertz_mindlin{}, alumina_c3, rigid, damped, r, v_n, v_t, dt);
+    CHECK(-elastic.tangential_impulse / elastic.normal_impulse == Approx(mu).epsilon(1e-3));
+    agglo::hertz_mindlin total_law;
+    total_law.tangential.limit = agglo::coulomb_limit::total;
+    const auto total = wall_impact(total_law, alumina_c3, rigid, damped, r, v_n, v_t, dt);
+    const double excess = -total.tangential_impulse / (mu * total.normal_impulse) - 1.0;
+    INFO("excess " << excess << ", tensile share of J_n " << total.tensile_impulse / total.normal_impulse);
+    CHECK(excess > 0.03);
+    CHECK(excess == Approx(2.0 * total.tensile_impulse / total.normal_impulse).epsilon(0.1));
 }
 
 // An isolated collision of two unequal, spinning spheres with friction, damping and the spring-dashpot rolling
@@ -370,25 +386,3 @@ TEST_CASE("kinetic energy lost in a damped oblique impact equals the booked diss
     CHECK(totals.dissipated() == Approx(lost).epsilon(3e-3));
 }
 
-// Chung & Ooi test 6 in miniature: a damped (e = 0.5) sphere sliding throughout its impact. With friction on the
-// elastic force (the default, MUSEN's) the tangential impulse is mu J_n, because the dashpot's impulse over a contact
-// is the integral of c(delta) d delta and vanishes: 1e-3 as in the test-4 case above. With friction on the total
-// force (LAMMPS's choice) it also acts on the tensile end of the dashpot, measured 6.7 % more; the check asks for
-// more than 3 %, and for the excess to be about twice the tensile share of J_n (to 10 %).
-TEST_CASE("sliding friction on the elastic normal force gives impulse mu J_n with a damped contact") {
-    const double r = 0.0025, speed = 3.9, angle = 80.0 * std::numbers::pi / 180.0, mu = 0.092;
-    const double m = alumina_c3.density * agglo::sphere_volume(r);
-    const double e_star = alumina_c3.youngs_modulus / (1.0 - 0.23 * 0.23);
-    const double v_n = speed * std::cos(angle), v_t = speed * std::sin(angle);
-    const double dt = hertz_impact(e_star, r, m, v_n).duration / 2000;
-    const agglo::interaction c{mu, 0.0, 0.5};
-    const auto elastic = wall_impact(agglo::hertz_mindlin{}, alumina_c3, rigid, c, r, v_n, v_t, dt);
-    CHECK(-elastic.tangential_impulse / elastic.normal_impulse == Approx(mu).epsilon(1e-3));
-    agglo::hertz_mindlin total_law;
-    total_law.tangential.limit = agglo::coulomb_limit::total;
-    const auto total = wall_impact(total_law, alumina_c3, rigid, c, r, v_n, v_t, dt);
-    const double excess = -total.tangential_impulse / (mu * total.normal_impulse) - 1.0;
-    INFO("excess " << excess << ", tensile share of J_n " << total.tensile_impulse / total.normal_impulse);
-    CHECK(excess > 0.03);
-    CHECK(excess == Approx(2.0 * total.tensile_impulse / total.normal_impulse).epsilon(0.1));
-}
