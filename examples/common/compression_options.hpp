@@ -15,6 +15,7 @@ struct compression_choices {
     std::string rolling = "constant";  // constant | spring-dashpot | none
     std::string bonded_contacts = "parallel";
     std::string time_step = "rayleigh";
+    std::string breakage_volume = "initial";
 };
 
 inline void bind_compression_options(parser& cli, compression_params& c, compression_choices& choice) {
@@ -50,6 +51,10 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
     cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
                &c.criterion.largest_fraction);
     cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &c.criterion.min_fragment_particles);
+    cli.choice("--breakage-volume", {"initial", "non-debris"},
+               "what --largest-fraction is a share of: the initial volume, or the volume outside debris (the paper's "
+               "words; docs/design.md)",
+               &choice.breakage_volume);
     cli.option("--thick-bond-radius", "M", "bonds thicker than this count as thick", &c.thick_bond_radius);
     cli.option("--skin-fraction", "F", "Verlet skin / smallest particle radius", &c.skin_fraction);
 }
@@ -60,6 +65,8 @@ inline void finish_compression_options(compression_params& c, const compression_
     c.bonded_contacts =
         choice.bonded_contacts == "parallel" ? bonded_contact_model::parallel : bonded_contact_model::excluded;
     c.time_step = choice.time_step == "stiffness" ? time_step_rule::stiffness : time_step_rule::rayleigh;
+    c.criterion.basis =
+        choice.breakage_volume == "non-debris" ? breakage_volume_basis::non_debris : breakage_volume_basis::initial;
 }
 
 }  // namespace agglo::cli

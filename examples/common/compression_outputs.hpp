@@ -64,6 +64,8 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
         .add("time_step_rule", run.params().time_step == time_step_rule::stiffness ? "stiffness" : "rayleigh")
         .add("mean_dt_s", run.steps() > 0 ? run.time() / static_cast<double>(run.steps()) : run.dt())
         .add("rayleigh_time_s", run.rayleigh_time())
+        .add("breakage_volume",
+             run.params().criterion.basis == breakage_volume_basis::initial ? "initial" : "non-debris")
         .add("particle_density_kg_per_m3", run.params().particle.density)
         .add("mixing_ratio", info.mixing_ratio)
         .add("seed", info.seed);

@@ -84,6 +84,35 @@ TEST_CASE("a split that keeps 90 % in the largest part is below the criterion") 
     CHECK_THROWS_AS(agglo::evaluate_breakage(agglo::fragment_set{}, 1.0, {1.5, 4}), agglo::invalid_parameter);
 }
 
+TEST_CASE("with the volume outside debris as basis, debris no longer counts towards the loss") {
+    // A chain of 40 equal particles cut into parts; cutting bond k separates particle k from k + 1.
+    const auto spheres = chain(40, 1.0);
+    const auto bonds = chain_bonds(40);
+    const auto split = [&](std::vector<std::size_t> cuts, const agglo::breakage_criterion& c) {
+        return agglo::evaluate_breakage(
+            agglo::find_fragments(spheres, bonds,
+                                  [&](std::size_t k, const pair_bond&) {
+                                      return std::find(cuts.begin(), cuts.end(), k) == cuts.end();
+                                  }),
+            spheres.total_volume(), c);
+    };
+    agglo::breakage_criterion initial{0.9, 4, agglo::breakage_volume_basis::initial};
+    agglo::breakage_criterion outside{0.9, 4, agglo::breakage_volume_basis::non_debris};
+    // 35 + 1 + 4: the single particle (index 35) is debris; largest 35/40 = 87.5 % of all, 35/39 = 89.7 % of the rest.
+    CHECK(split({34, 35}, initial).broken);
+    CHECK(split({34, 35}, outside).broken);
+    // 36 + 1 + 1 + 1 + 1 and no second part: never broken, however much debris.
+    CHECK_FALSE(split({35, 36, 37, 38}, initial).broken);
+    CHECK_FALSE(split({35, 36, 37, 38}, outside).broken);
+    // 32 + 4 + 4 single particles of debris: 80 % of all, 32/36 = 88.9 % of the rest; at a threshold of 0.85 only
+    // the initial basis calls it broken, since the debris no longer counts as lost.
+    initial.largest_fraction = outside.largest_fraction = 0.85;
+    const std::vector<std::size_t> cuts{31, 35, 36, 37, 38};
+    CHECK(split(cuts, initial).broken);
+    CHECK_FALSE(split(cuts, outside).broken);
+    CHECK(split(cuts, outside).largest_fragment_volume_fraction == Approx(32.0 / 40.0));
+}
+
 TEST_CASE("work from a constructed force curve matches hand integration") {
     // F = k x on [0, 1] mm sampled coarsely: trapezoids are exact for a linear force, W(x) = k x^2 / 2.
     const double k = 2.0e4;

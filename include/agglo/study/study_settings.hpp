@@ -95,6 +95,7 @@ struct study_settings {
         .add("thick_bond_radius_m", c.thick_bond_radius)
         .add("largest_fraction", c.criterion.largest_fraction)
         .add("debris_particles", fmt::format("{}", c.criterion.min_fragment_particles))
+        .add("breakage_volume", c.criterion.basis == breakage_volume_basis::initial ? "initial" : "non-debris")
         .add("bonded_contacts", c.bonded_contacts == bonded_contact_model::parallel ? "parallel" : "excluded")
         .add("rolling", rolling_model_name(s.rolling));
     return j.str() + "\n";
