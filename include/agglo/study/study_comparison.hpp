@@ -1,0 +1,141 @@
+// Paired comparison of two studies of the same agglomerates (the same master seed: agglomerate i is the same in
+// both), for choosing numerical settings: is a cheaper study's report within the statistical error of a reference
+// study's (issue 5: every band mean of the report within its statistical error of a run at the paper's settings)?
+//
+// For each statistic of the report (study_report.hpp: maximum force, breakage energy and deformation at the primary
+// breakage in the bands a in [0, 0.2], [0.2, 0.8], [0.8, 1]; fragment volume fractions and damage ratio over all a;
+// the share of agglomerates that break, per band):
+//   reference     band mean over the reference's agglomerates with a value, and its statistical error SE = SD / sqrt(n)
+//   candidate     the same for the candidate
+//   shift         candidate mean - reference mean, and shift / SE_ref; "within" when |shift| <= SE_ref
+//   paired        mean and standard error of candidate - reference over the agglomerates with a value in both: the
+//                 bias of the settings with the scatter between agglomerates taken out, far sharper than the shift
+//                 when the two studies share agglomerates
+// Rows are matched by index; a pair whose seeds differ is refused (two different studies). Cost: O(rows) per
+// statistic.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "agglo/core/error.hpp"
+#include "agglo/io/csv.hpp"
+#include "agglo/stats/summary_statistics.hpp"
+
+namespace agglo::study {
+
+struct compared_statistic {
+    std::string column;  // results.csv column; "breakage_detected" is the share that breaks
+    double a_lo = 0.0, a_hi = 1.0;
+    summary_statistics reference, candidate, paired_difference;
+
+    [[nodiscard]] double shift() const { return candidate.mean() - reference.mean(); }
+    [[nodiscard]] double shift_in_errors() const { return shift() / reference.sem(); }
+    // |shift| <= SE_ref; false when either side has fewer than two values (no error to compare with).
+    [[nodiscard]] bool within_error() const {
+        return reference.count() >= 2 && candidate.count() >= 1 && std::abs(shift()) <= reference.sem();
+    }
+};
+
+struct study_comparison {
+    std::vector<compared_statistic> statistics;
+    std::size_t paired_rows = 0;  // agglomerates present in both studies
+
+    [[nodiscard]] bool all_within_error() const {
+        for (const auto& s : statistics)
+            if (!s.within_error()) return false;
+        return !statistics.empty();
+    }
+};
+
+struct statistic_spec {
+    const char* column;
+    double a_lo, a_hi;
+};
+
+// The report's statistics (study_report.hpp), band by band.
+[[nodiscard]] inline std::vector<statistic_spec> report_statistics() {
+    std::vector<statistic_spec> s;
+    for (const char* column : {"max_force_before_break_N", "breakage_energy_J_per_kg", "deformation_at_break",
+                               "breakage_detected"})
+        for (const auto& [lo, hi] : {std::pair{0.0, 0.2}, std::pair{0.2, 0.8}, std::pair{0.8, 1.0}})
+            s.push_back({column, lo, hi});
+    for (const char* column : {"largest_fragment_volume_fraction", "second_fragment_volume_fraction",
+                               "rest_volume_fraction", "damage_ratio"})
+        s.push_back({column, 0.0, 1.0});
+    return s;
+}
+
+[[nodiscard]] inline study_comparison compare_studies(const io::csv_table& reference, const io::csv_table& candidate,
+                                                      const std::vector<statistic_spec>& specs = report_statistics()) {
+    const auto ref_index = reference.column("index"), cand_index = candidate.column("index");
+    const auto ref_seed = reference.column("seed"), cand_seed = candidate.column("seed");
+    const auto ref_a = reference.column("mixing_ratio"), cand_a = candidate.column("mixing_ratio");
+    std::map<double, std::size_t> candidate_row;
+    for (std::size_t k = 0; k < cand_index.size(); ++k) candidate_row[cand_index[k]] = k;
+    std::vector<std::size_t> partner(ref_index.size(), cand_index.size());
+    study_comparison out;
+    for (std::size_t k = 0; k < ref_index.size(); ++k) {
+        const auto it = candidate_row.find(ref_index[k]);
+        if (it == candidate_row.end()) continue;
+        if (cand_seed[it->second] != ref_seed[k])
+            throw error(fmt::format("agglomerate {} has seed {} in the reference and {} in the candidate: not the same "
+                                    "study (use the same --seed)",
+                                    ref_index[k], ref_seed[k], cand_seed[it->second]));
+        partner[k] = it->second;
+        ++out.paired_rows;
+    }
+    for (const statistic_spec& spec : specs) {
+        const auto ref_y = reference.column(spec.column), cand_y = candidate.column(spec.column);
+        compared_statistic s{spec.column, spec.a_lo, spec.a_hi, {}, {}, {}};
+        const auto in_band = [&](double a) { return a >= spec.a_lo && a <= spec.a_hi; };
+        for (std::size_t k = 0; k < cand_y.size(); ++k)
+            if (in_band(cand_a[k]) && std::isfinite(cand_y[k])) s.candidate.add(cand_y[k]);
+        for (std::size_t k = 0; k < ref_y.size(); ++k) {
+            if (!in_band(ref_a[k]) || !std::isfinite(ref_y[k])) continue;
+            s.reference.add(ref_y[k]);
+            if (partner[k] < cand_y.size() && std::isfinite(cand_y[partner[k]]))
+                s.paired_difference.add(cand_y[partner[k]] - ref_y[k]);
+        }
+        out.statistics.push_back(std::move(s));
+    }
+    return out;
+}
+
+// comparison.md: one row per statistic, the verdict first.
+[[nodiscard]] inline std::string comparison_report(const study_comparison& c, const std::string& reference_name,
+                                                   const std::string& candidate_name) {
+    std::size_t within = 0;
+    for (const auto& s : c.statistics) within += s.within_error();
+    std::string md = "# agglo-study comparison\n\n";
+    md += fmt::format("Reference `{}`, candidate `{}`, {} agglomerates in both. {} of {} statistics of the candidate lie "
+                      "within the statistical error of the reference's band mean (|shift| <= SD / sqrt(n)){}.\n\n",
+                      reference_name, candidate_name, c.paired_rows, within, c.statistics.size(),
+                      c.all_within_error() ? ": the candidate reproduces the reference's report" : "");
+    md += "The paired difference (candidate - reference on the same agglomerates) estimates the bias of the candidate's "
+          "settings with the scatter between agglomerates taken out; +- is its standard error.\n\n"
+          "| statistic | a | reference: mean +- SE (n) | candidate: mean (n) | shift / SE | within | paired difference "
+          "(n) |\n| --- | --- | --- | --- | --- | --- | --- |\n";
+    const auto cell = [](const summary_statistics& s, bool with_error) {
+        if (s.count() == 0) return std::string("n/a");
+        if (!with_error || s.count() < 2) return fmt::format("{:.4g} ({})", s.mean(), s.count());
+        return fmt::format("{:.4g} +- {:.2g} ({})", s.mean(), s.sem(), s.count());
+    };
+    for (const auto& s : c.statistics) {
+        const double z = s.shift_in_errors();
+        md += fmt::format("| {} | [{:g}, {:g}] | {} | {} | {} | {} | {} |\n",
+                          s.column == "breakage_detected" ? "share broken" : s.column, s.a_lo, s.a_hi,
+                          cell(s.reference, true), cell(s.candidate, false),
+                          std::isfinite(z) ? fmt::format("{:+.2f}", z) : "n/a", s.within_error() ? "yes" : "**no**",
+                          cell(s.paired_difference, true));
+    }
+    return md;
+}
+
+}  // namespace agglo::study
