@@ -26,6 +26,12 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(study-merge-incomplete agglo-study ARGS --quiet --merge ${study_out}/study-shard-0
     --out ${study_out}/study-merge-incomplete EXPECT_FAIL ERROR_TEXT missing)
   set_tests_properties("example: study-merge-incomplete" PROPERTIES DEPENDS "example: study-shard-0")
+  agglo_example_test(study-compare agglo-study
+    ARGS --quiet --compare ${study_out}/study-tiny ${study_out}/study-merge --out ${study_out}/study-compare
+    FILES comparison.md)
+  set_tests_properties("example: study-compare" PROPERTIES DEPENDS "example: study-tiny;example: study-merge")
+  agglo_example_test(study-compare-one agglo-study ARGS --compare ${study_out}/study-tiny EXPECT_FAIL
+    ERROR_TEXT "two folders")
   agglo_example_test(study-bad-count agglo-study ARGS --count 0 EXPECT_FAIL ERROR_TEXT count)
   agglo_example_test(study-bad-shard agglo-study ARGS --shard 2 --shards 2 EXPECT_FAIL ERROR_TEXT shard)
   agglo_example_test(study-bad-speed agglo-study ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT wall_speed)
