@@ -87,7 +87,7 @@ inline constexpr const char* noise_floor_label = "perturbed";
     for (double f : {0.2, 0.3, 0.5}) s.push_back({"dt" + agglo::detail::format_number(f), f, 0.02, 1.0});
     for (double v : {0.05, 0.1, 0.2, 0.5}) s.push_back({"v" + agglo::detail::format_number(v), 0.1, v, 1.0});
     for (double d : {10.0, 100.0}) s.push_back({"rho" + agglo::detail::format_number(d), 0.1, 0.02, d});
-    for (double f : {0.2, 0.4, 0.8})
+    for (double f : {0.4, 0.8, 1.0})
         s.push_back({"k" + agglo::detail::format_number(f), f, 0.02, 1.0, time_step_rule::stiffness});
     return s;
 }
