@@ -110,7 +110,8 @@ std::optional<command> parse_command(int argc, char** argv) {
             continue;
         }
         if (arg == "--compare") {
-            while (k + 1 < argc && !std::string_view(argv[k + 1]).starts_with("--")) c.compare_folders.emplace_back(argv[++k]);
+            while (k + 1 < argc && !std::string_view(argv[k + 1]).starts_with("--"))
+                c.compare_folders.emplace_back(argv[++k]);
             if (c.compare_folders.size() != 2)
                 throw agglo::cli::usage_error("--compare takes two folders, the reference study and the candidate");
             continue;

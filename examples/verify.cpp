@@ -287,8 +287,8 @@ std::string compression_summary(const compression_sweep& sweep) {
                          e.max_force, e.breakage_energy, e.deformation);
     }
     const std::size_t strict = ver::recommended_setting(sweep.outcomes);
-    s += fmt::format("\nWithin 1 % of the reference in the elastic curve, the maximum force and the breakage energy: `{}` "
-                     "is the fastest ({:.1f} times fewer particle-steps than the reference).\n",
+    s += fmt::format("\nWithin 1 % of the reference in the elastic curve, the maximum force and the breakage energy: "
+                     "`{}` is the fastest ({:.1f} times fewer particle-steps than the reference).\n",
                      sweep.settings[strict].label, sweep.outcomes.front().steps / sweep.outcomes[strict].steps);
     if (const auto floor = ver::noise_floor(sweep.settings, sweep.outcomes)) {
         s += fmt::format("\nNoise floor: the paper's settings with dt changed by one part in a million differ from the "

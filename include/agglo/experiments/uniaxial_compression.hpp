@@ -348,8 +348,8 @@ private:
         double time = run.integrator_.time();
         std::uint64_t steps = run.integrator_.steps();
         double previous_dt = run.integrator_.previous_dt();
-        a(x, v, w, time, steps, run.dt_, previous_dt, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_, run.energy_,
-          run.max_force_, run.next_output_, run.initial_stored_energy_, run.activation_energy_, run.breaks_booked_,
+        a(x, v, w, time, steps, run.dt_, previous_dt, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_,
+          run.energy_, run.max_force_, run.next_output_, run.initial_stored_energy_, run.activation_energy_, run.breaks_booked_,
           run.samples_, run.breakage_);
         struct keyed {
             std::uint32_t i, j;
@@ -458,8 +458,8 @@ private:
     // the arriving wall sink into the top sphere.
     static constexpr std::uint64_t stiffness_interval = 10;
     void update_time_step() {
-        const double springs = stiffness_time_step(state_, bonds_, bond_law_, pairs_, std::span<const plane_wall>(walls_),
-                                                   wall_contacts_, materials_);
+        const double springs = stiffness_time_step(state_, bonds_, bond_law_, pairs_,
+                                                   std::span<const plane_wall>(walls_), wall_contacts_, materials_);
         double fastest = 0.0;
         for (const auto& v : state_.velocities()) fastest = std::max(fastest, v.squaredNorm());
         const double closing = params_.wall_speed + 2.0 * std::sqrt(fastest);

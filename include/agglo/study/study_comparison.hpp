@@ -114,12 +114,12 @@ struct statistic_spec {
     std::size_t within = 0;
     for (const auto& s : c.statistics) within += s.within_error();
     std::string md = "# agglo-study comparison\n\n";
-    md += fmt::format("Reference `{}`, candidate `{}`, {} agglomerates in both. {} of {} statistics of the candidate lie "
-                      "within the statistical error of the reference's band mean (|shift| <= SD / sqrt(n)){}.\n\n",
+    md += fmt::format("Reference `{}`, candidate `{}`, {} agglomerates in both. {} of {} statistics of the candidate "
+                      "lie within the statistical error of the reference's band mean (|shift| <= SD / sqrt(n)){}.\n\n",
                       reference_name, candidate_name, c.paired_rows, within, c.statistics.size(),
                       c.all_within_error() ? ": the candidate reproduces the reference's report" : "");
-    md += "The paired difference (candidate - reference on the same agglomerates) estimates the bias of the candidate's "
-          "settings with the scatter between agglomerates taken out; +- is its standard error.\n\n"
+    md += "The paired difference (candidate - reference on the same agglomerates) estimates the bias of the "
+          "candidate's settings with the scatter between agglomerates taken out; +- is its standard error.\n\n"
           "| statistic | a | reference: mean +- SE (n) | candidate: mean (n) | shift / SE | within | paired difference "
           "(n) |\n| --- | --- | --- | --- | --- | --- | --- |\n";
     const auto cell = [](const summary_statistics& s, bool with_error) {
