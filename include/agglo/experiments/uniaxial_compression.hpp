@@ -444,8 +444,8 @@ private:
     }
 
     // A blow-up stops the run with the cause, never NaN in the outputs: every guard_interval steps the guard
-    // (integrate/stability_guard.hpp) checks for non-finite values, particles thrown far out and kinetic energy above
-    // ten times all the energy that entered. Cost: one pass over the particles per guard_interval steps, below 1 % of
+    // (integrate/stability_guard.hpp) checks for non-finite values and kinetic energy above ten times all the energy
+    // that entered. Cost: one pass over the particles per guard_interval steps, below 1 % of
     // a step's force work; every 100 steps was too rare: past the limit a stiff binder's modes overflowed first.
     static constexpr std::uint64_t guard_interval = 10;
 
@@ -470,10 +470,12 @@ private:
         dt_ = params_.dt_fraction * std::min(springs, impacts);
         integrator_.set_dt(dt_);
     }
+    // No escape radius: a bond that breaks can throw a small particle off at tens of m/s (its elastic energy,
+    // sigma_c^2 A L0 / (2 E_b), is about 1e-6 J, on 1e-9 kg), and the paper's default run at the paper's settings
+    // carried one past 100 initial heights before its breakage. Such a particle's energy entered through the walls,
+    // so the energy bound holds for it; an unstable mode breaks that bound long before it throws anything far.
     void check_stability() const {
-        stability_guard_params p;
-        p.escape_radius = 100.0 * initial_height_;
-        p.escape_centre = vec3(0, 0, walls_[0].point().z() + 0.5 * initial_height_);
+        const stability_guard_params p;
         const double available = std::max(0.0, initial_stored_energy_ + wall_work() + activation_energy_);
         try {
             stability_guard(p).check(const_cast<particle_state<true>&>(state_), integrator_.steps(), dt_, available);
