@@ -294,9 +294,13 @@ std::string compression_summary(const compression_sweep& sweep) {
         s += fmt::format("\nNoise floor: the paper's settings with dt changed by one part in a million differ from the "
                          "paper's by {:.2e} in the elastic curve, {:.2e} in the curve, {:.2e} in the maximum force, "
                          "{:.2e} in the breakage energy and {:.2e} in the deformation at break: trajectories diverge "
-                         "once bonds break, and one agglomerate cannot tell settings apart more finely than this.\n",
+                         "once bonds break, and one agglomerate cannot tell settings apart more finely than this{}.\n",
                          floor->elastic_curve, floor->curve, floor->max_force, floor->breakage_energy,
-                         floor->deformation);
+                         floor->deformation,
+                         std::isfinite(floor->max_force)
+                             ? ""
+                             : " (infinite: one of the two met the breakage criterion by the end and the other did "
+                               "not, so the floor bounds nothing there and the 1 % bound alone applies)");
         const std::size_t best = ver::recommended_setting(sweep.outcomes, 0, 0.01, *floor);
         s += fmt::format("Elastic curve within 1 %, maximum force and breakage energy within 1 % or the noise floor: "
                          "`{}` ({:.1f} times fewer particle-steps than the reference). Whether such a setting biases "

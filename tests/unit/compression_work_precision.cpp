@@ -8,6 +8,7 @@
 #include "small_agglomerate.hpp"
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace ver = agglo::verification;
@@ -94,6 +95,9 @@ TEST_CASE("compression work-precision: the recommendation is the cheapest settin
     ver::compression_errors floor;
     floor.max_force = 0.2;
     CHECK(ver::recommended_setting(outcomes, 0, 1e-2, floor) == 2);
+    // A floor from twins of which one did not break is infinite: it must not admit anything, the bound alone holds.
+    floor.max_force = std::numeric_limits<double>::infinity();
+    CHECK(ver::recommended_setting(outcomes, 0, 1e-2, floor) == 3);
     ver::compression_outcome unbroken = reference;
     unbroken.detected = false;
     unbroken.max_force = unbroken.breakage_energy = unbroken.breakage_displacement = std::nan("");

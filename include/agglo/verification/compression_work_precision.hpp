@@ -26,7 +26,8 @@
 // Before the first bond breaks the runs are deterministic and the elastic curve measures the settings themselves.
 //
 // recommended_setting() picks the fastest setting whose elastic_curve error is below a bound (1 %) and whose
-// max_force and breakage_energy errors are below the bound or the noise floor, when one is given. Cost: the sum of the compressions (minutes to an hour at the paper's size).
+// max_force and breakage_energy errors are below the bound or the noise floor, when one is given. Cost: the sum of
+// the compressions (minutes to an hour at the paper's size).
 #pragma once
 
 #include <algorithm>
@@ -254,15 +255,19 @@ inline double curve_difference(const compression_outcome& c, const compression_o
 // Index of the fastest setting (by particle-steps, which do not depend on the machine's load) whose elastic_curve
 // error is below `bound` and whose max_force and breakage_energy errors are each below `bound` or below the same
 // error of `floor` (the errors of a run that differs from the reference by round-off only: no setting can be told
-// apart more finely); the reference always qualifies.
+// apart more finely); the reference always qualifies. A floor that is not finite (one of the two twins did not
+// break) says nothing about the breakage measures, and the bound alone applies to them.
 [[nodiscard]] inline std::size_t recommended_setting(const std::vector<compression_outcome>& outcomes,
                                                      std::size_t reference = 0, double bound = 0.01,
                                                      const compression_errors& floor = {}) {
+    const auto allowed = [bound](double floor_error) {
+        return std::isfinite(floor_error) ? std::max(bound, floor_error) : bound;
+    };
     std::size_t best = reference;
     for (std::size_t k = 0; k < outcomes.size(); ++k) {
         const compression_errors e = compression_error(outcomes[k], outcomes[reference]);
-        const bool good = e.elastic_curve <= bound && e.max_force <= std::max(bound, floor.max_force) &&
-                          e.breakage_energy <= std::max(bound, floor.breakage_energy);
+        const bool good = e.elastic_curve <= bound && e.max_force <= allowed(floor.max_force) &&
+                          e.breakage_energy <= allowed(floor.breakage_energy);
         if (good && outcomes[k].steps * outcomes[k].particles < outcomes[best].steps * outcomes[best].particles)
             best = k;
     }
