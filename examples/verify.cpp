@@ -183,8 +183,9 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
             const auto rule = kept->fields.find("time_step_rule");
             const std::string* kept_rule =
                 rule == kept->fields.end() ? nullptr : std::get_if<std::string>(&rule->second);
-            const bool same_rule = (kept_rule == nullptr ? std::string("rayleigh") : *kept_rule) ==
-                                   (c.time_step == agglo::time_step_rule::stiffness ? "stiffness" : "rayleigh");
+            const std::string kept_name =
+                kept_rule == nullptr ? agglo::name_of(agglo::time_step_rule::rayleigh) : *kept_rule;
+            const bool same_rule = kept_name == agglo::name_of(c.time_step);
             if (!same_rule || !same("dt_fraction", c.dt_fraction) || !same("wall_speed_m_per_s", c.wall_speed) ||
                 !same("agglomerate_mass_kg", c.particle.density * volume) ||
                 !same("mixing_ratio", sweep.mixing_ratio) || !same("seed", static_cast<double>(sweep.seed)))

@@ -64,9 +64,11 @@ inline void finish_compression_options(compression_params& c, const compression_
     c.particle_wall = c.particle_particle;
     c.bonded_contacts =
         choice.bonded_contacts == "parallel" ? bonded_contact_model::parallel : bonded_contact_model::excluded;
-    c.time_step = choice.time_step == "stiffness" ? time_step_rule::stiffness : time_step_rule::rayleigh;
-    c.criterion.basis =
-        choice.breakage_volume == "non-debris" ? breakage_volume_basis::non_debris : breakage_volume_basis::initial;
+    c.time_step = choice.time_step == name_of(time_step_rule::stiffness) ? time_step_rule::stiffness
+                                                                        : time_step_rule::rayleigh;
+    c.criterion.basis = choice.breakage_volume == name_of(breakage_volume_basis::non_debris)
+                            ? breakage_volume_basis::non_debris
+                            : breakage_volume_basis::initial;
 }
 
 }  // namespace agglo::cli

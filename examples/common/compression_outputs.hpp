@@ -61,11 +61,10 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
         .add("bonded_contacts", info.bonded_contacts)
         .add("wall_speed_m_per_s", run.params().wall_speed)
         .add("dt_fraction", run.params().dt_fraction)
-        .add("time_step_rule", run.params().time_step == time_step_rule::stiffness ? "stiffness" : "rayleigh")
+        .add("time_step_rule", name_of(run.params().time_step))
         .add("mean_dt_s", run.steps() > 0 ? run.time() / static_cast<double>(run.steps()) : run.dt())
         .add("rayleigh_time_s", run.rayleigh_time())
-        .add("breakage_volume",
-             run.params().criterion.basis == breakage_volume_basis::initial ? "initial" : "non-debris")
+        .add("breakage_volume", name_of(run.params().criterion.basis))
         .add("particle_density_kg_per_m3", run.params().particle.density)
         .add("mixing_ratio", info.mixing_ratio)
         .add("seed", info.seed);

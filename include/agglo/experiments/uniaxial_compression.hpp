@@ -70,6 +70,10 @@ enum class bonded_contact_model { parallel, excluded };
 // What dt_fraction is a fraction of: the smallest Rayleigh time of the particles (the paper's rule, fixed for the
 // run), or the stiffness-based step of the springs acting now (PFC's and Yade's rule, follows the load).
 enum class time_step_rule { rayleigh, stiffness };
+// The rule's name in options and output files.
+[[nodiscard]] constexpr const char* name_of(time_step_rule r) noexcept {
+    return r == time_step_rule::stiffness ? "stiffness" : "rayleigh";
+}
 
 // Defaults: the paper's Tables 1 and 3 and section 2.2; restitution and binder Poisson ratio are not in the paper
 // (physics.md section 1).
@@ -459,7 +463,8 @@ private:
     static constexpr std::uint64_t stiffness_interval = 10;
     void update_time_step() {
         const double springs = stiffness_time_step(state_, bonds_, bond_law_, pairs_,
-                                                   std::span<const plane_wall>(walls_), wall_contacts_, materials_);
+                                                   std::span<const plane_wall>(walls_), wall_contacts_, materials_,
+                                                   stiffness_);
         double fastest = 0.0;
         for (const auto& v : state_.velocities()) fastest = std::max(fastest, v.squaredNorm());
         const double closing = params_.wall_speed + 2.0 * std::sqrt(fastest);
@@ -498,6 +503,7 @@ private:
     std::vector<double> bond_radius_, bond_volume_;
     std::vector<std::uint8_t> broken_flag_;
     dissipative_contact_terms dissipative_;  // this step's dissipative contact forces, per particle
+    global_stiffness stiffness_;             // workspace of time_step_rule::stiffness
     std::size_t broken_count_ = 0;
     leapfrog integrator_{1.0};
     double dt_ = 0.0, rayleigh_time_ = 0.0, r_min_ = 0.0;

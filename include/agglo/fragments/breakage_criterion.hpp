@@ -20,6 +20,10 @@ namespace agglo {
 
 // What the largest fragment's share is taken of: the initial volume (the default), or the volume outside debris.
 enum class breakage_volume_basis { initial, non_debris };
+// The basis's name in options and output files.
+[[nodiscard]] constexpr const char* name_of(breakage_volume_basis b) noexcept {
+    return b == breakage_volume_basis::non_debris ? "non-debris" : "initial";
+}
 
 struct breakage_criterion {
     double largest_fraction = 0.9;         // broken when the largest non-debris fragment is below this share

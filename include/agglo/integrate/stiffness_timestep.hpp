@@ -112,12 +112,13 @@ private:
 
 // dt_stiffness of a bonded packing now: its intact bonds, its touching particle pairs (those a pair_list holds with
 // overlap > 0) and its wall contacts. Every pair uses the properties of materials(0, 0) and every wall contact
-// materials(0, wall.material()) unless `material_ids` gives each particle's material.
+// materials(0, wall.material()) unless `material_ids` gives each particle's material. `k` is the workspace, reused
+// by a caller that evaluates the step often (no allocation once it has the particle count).
 template <class S, class History>
 [[nodiscard]] double stiffness_time_step(const S& state, const bond_state& bonds, const solid_bond& bond_law,
                                          const pair_list<History>& pairs, std::span<const plane_wall> walls,
                                          const wall_contact_list<History>& wall_contacts,
-                                         const material_table& materials,
+                                         const material_table& materials, global_stiffness& k,
                                          std::span<const material_id> material_ids = {}) {
     const auto x = state.positions();
     const auto r = state.radii();
@@ -126,7 +127,7 @@ template <class S, class History>
         throw invalid_parameter("material_ids", static_cast<double>(material_ids.size()),
                                 "empty or one per particle (" + detail::format_number(static_cast<double>(n)) + ")");
     const auto material_of = [&](std::size_t i) { return material_ids.empty() ? material_id{0} : material_ids[i]; };
-    global_stiffness k(n);
+    k.reset(n);
     for (std::size_t b = 0; b < bonds.size(); ++b) {
         const std::size_t i = bonds.first(b), j = bonds.second(b);
         const vec3 d = vec3(x[j]) - vec3(x[i]);
@@ -138,9 +139,10 @@ template <class S, class History>
     for (std::size_t p = 0; p < pairs.size(); ++p) {
         const std::size_t i = pairs[p].i, j = pairs[p].j;
         const vec3 d = vec3(x[j]) - vec3(x[i]);
-        const double length = d.norm();
-        const double overlap = r[i] + r[j] - length;
-        if (!(overlap > 0.0) || !(length > 0.0)) continue;
+        // Most listed pairs are near, not touching: they cost a squared distance, no square root.
+        const double reach = r[i] + r[j], length2 = d.squaredNorm();
+        if (!(length2 < reach * reach) || !(length2 > 0.0)) continue;
+        const double length = std::sqrt(length2), overlap = reach - length;
         const double effective_radius = r[i] * r[j] / (r[i] + r[j]);
         k.add(i, j, d / length,
               hertz_mindlin_stiffness(materials(material_of(i), material_of(j)), effective_radius, overlap), r[i],
@@ -154,6 +156,16 @@ template <class S, class History>
                   hertz_mindlin_stiffness(materials(material_of(i), walls[w].material()), r[i], overlap), r[i]);
         }
     return k.step(state);
+}
+
+template <class S, class History>
+[[nodiscard]] double stiffness_time_step(const S& state, const bond_state& bonds, const solid_bond& bond_law,
+                                         const pair_list<History>& pairs, std::span<const plane_wall> walls,
+                                         const wall_contact_list<History>& wall_contacts,
+                                         const material_table& materials,
+                                         std::span<const material_id> material_ids = {}) {
+    global_stiffness k;
+    return stiffness_time_step(state, bonds, bond_law, pairs, walls, wall_contacts, materials, k, material_ids);
 }
 
 }  // namespace agglo

@@ -87,7 +87,7 @@ struct study_settings {
         .add("wall_speed_m_per_s", c.wall_speed)
         .add("max_deformation", c.max_deformation)
         .add("dt_fraction", c.dt_fraction)
-        .add("time_step_rule", c.time_step == time_step_rule::stiffness ? "stiffness" : "rayleigh")
+        .add("time_step_rule", name_of(c.time_step))
         .add("output_interval_s", c.output_interval)
         .add("stop_after_break", c.stop_after_break)
         .add("stop_margin", c.stop_margin)
@@ -95,7 +95,7 @@ struct study_settings {
         .add("thick_bond_radius_m", c.thick_bond_radius)
         .add("largest_fraction", c.criterion.largest_fraction)
         .add("debris_particles", fmt::format("{}", c.criterion.min_fragment_particles))
-        .add("breakage_volume", c.criterion.basis == breakage_volume_basis::initial ? "initial" : "non-debris")
+        .add("breakage_volume", name_of(c.criterion.basis))
         .add("bonded_contacts", c.bonded_contacts == bonded_contact_model::parallel ? "parallel" : "excluded")
         .add("rolling", rolling_model_name(s.rolling));
     return j.str() + "\n";
