@@ -64,8 +64,11 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints of a running compression",
                &o.checkpoint_interval);
     cli.flag("--quick", "a few small agglomerates in minutes (prints what it changes; explicit options win)", &o.quick);
-    cli.flag("--fast", "the paper's study with a 50x faster wall, stopped after each breakage: about an hour on two "
-             "cores, maximum forces up to 12 % higher (prints what it changes; explicit options win)", &o.fast);
+    cli.flag("--fast",
+             "the paper's study at 150x fewer steps: wall 50x faster, step 3x longer, rolling resistance off (it "
+             "averages out at the paper's settings but not at a fast wall: docs/accuracy.md), each run stopped after "
+             "its breakage (prints what it changes; explicit options win)",
+             &o.fast);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     cli.option("--agglomerate-radius", "M", "radius r of the agglomerates, m", &g.agglomerate_radius);
     cli.option("--large-radius", "M", "radius r1 of large particles, m", &g.large_radius);
@@ -144,6 +147,7 @@ std::optional<command> parse_command(int argc, char** argv) {
         c.settings = {};
         c.o = {};
         preset = quick ? agglo::study::apply_quick(c.settings) : agglo::study::apply_fast(c.settings);
+        c.o.choice.rolling = agglo::study::rolling_model_name(c.settings.rolling);
         (void)cli.parse(parsed_argc, args.data());
     }
     if (c.merging && !c.compare_folders.empty()) throw agglo::cli::usage_error("--merge and --compare: choose one");
@@ -169,7 +173,7 @@ std::optional<command> parse_command(int argc, char** argv) {
         std::fflush(stdout);
         c.notes.push_back(std::string(preset_name) + ": " + changed +
                           (c.o.quick ? " (not the paper's settings: compare trends, not values)"
-                                     : " (the faster wall raises maximum forces by up to 12 %: docs/benchmarks.md)"));
+                                     : " (docs/benchmarks.md, \"The study\", compares it with the paper's settings)"));
     }
     return c;
 }

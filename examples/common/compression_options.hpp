@@ -48,6 +48,10 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
     cli.option("--shear-strength", "PA", "shear strength of the bonds", &c.binder.shear_strength);
     cli.option("--bond-damping-time", "S", "stiffness-proportional bond damping time (0: none, as MUSEN)",
                &c.binder.damping_time);
+    cli.option("--local-damping", "ALPHA",
+               "Cundall's local damping of every particle's resultant force and torque, [0, 1) (0: none, as MUSEN; "
+               "PFC loads bonded rock with 0.7)",
+               &c.local_damping);
     cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
                &c.criterion.largest_fraction);
     cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &c.criterion.min_fragment_particles);

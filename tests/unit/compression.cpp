@@ -45,6 +45,25 @@ TEST_CASE("compression: the energy balance closes for every contact law") {
     CHECK(musen.contact_activation_energy() == 0.0);
 }
 
+TEST_CASE("compression: local damping is booked as damping loss, and the balance still closes") {
+    // Cundall's damping takes its share through the same mid-step work as the dashpots (forces/local_damping.hpp):
+    // with alpha = 0.3 the damping loss must grow by more than the tolerance below, and the residual stay at
+    // leapfrog's level (the 2e-3 of the undamped runs above).
+    auto params = fast_params();
+    const auto undamped = compressed<agglo::musen_hertz_mindlin>(params);
+    params.local_damping = 0.3;
+    const auto damped = compressed<agglo::musen_hertz_mindlin>(params);
+    INFO("damping loss / wall work: " << undamped.contact_energy().damping / undamped.wall_work() << " undamped, "
+                                      << damped.contact_energy().damping / damped.wall_work() << " with alpha 0.3");
+    CHECK(damped.contact_energy().damping / damped.wall_work() >
+          undamped.contact_energy().damping / undamped.wall_work() + 1e-2);
+    CHECK(damped.energy_balance_error() < 2e-3);
+    params.local_damping = 1.0;
+    CHECK_THROWS_AS(agglo::uniaxial_compression<agglo::musen_hertz_mindlin>(small_agglomerate().spheres,
+                                                                             small_agglomerate().bonds, params),
+                    agglo::invalid_parameter);
+}
+
 TEST_CASE("compression: with contacts excluded across bonds, the energy of contacts switched on by breaks is booked") {
     // The design notes' model: bonded spheres pass into each other, and a bond breaking there starts a Hertz contact
     // at that overlap. The run books that energy; with it the balance closes as above (measured 2.6e-4 at 0.1 m/s).

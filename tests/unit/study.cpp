@@ -287,19 +287,26 @@ TEST_CASE("study: figures and report from a small results file") {
     CHECK(md.find("lowest on [0, 1] at a = 1.00") != std::string::npos);
 }
 
-TEST_CASE("study: the --fast preset changes the wall speed, the sampling and the stop, nothing of the model") {
+TEST_CASE("study: the --fast preset changes the wall speed, the step, the rolling, the sampling and the stop") {
     study_settings paper, fast;
     const auto changes = apply_fast(fast);
     CHECK(fast.compression.wall_speed == fast_wall_speed);
+    CHECK(fast.compression.dt_fraction == fast_dt_fraction);
+    CHECK(fast.rolling == rolling_model::none);
     // The same force samples per metre of wall travel as the paper's 0.4 ms at 0.02 m/s.
     CHECK(fast.compression.output_interval * fast.compression.wall_speed ==
           Approx(paper.compression.output_interval * paper.compression.wall_speed).epsilon(1e-12));
     CHECK(fast.compression.stop_after_break);
     CHECK(fast.count == paper.count);
-    CHECK(fast.compression.dt_fraction == paper.compression.dt_fraction);
     CHECK(fast.microstructure.agglomerate_radius == paper.microstructure.agglomerate_radius);
     CHECK(fast.compression.binder.tensile_strength == paper.compression.binder.tensile_strength);
-    REQUIRE(changes.size() == 3);
+    CHECK(fast.compression.particle_particle.friction == paper.compression.particle_particle.friction);
+    CHECK(fast.compression.local_damping == paper.compression.local_damping);
+    // Every change is printed, under the option that makes it.
+    REQUIRE(changes.size() == 5);
     CHECK(changes[0].option == "--wall-speed");
+    CHECK(changes[1].option == "--dt-fraction");
+    CHECK(changes[2].option == "--rolling");
+    CHECK(changes[2].value == "none");
     CHECK(settings_manifest(fast) != settings_manifest(paper));  // no resume or merge across the two
 }

@@ -62,6 +62,10 @@ inline void require_left_open(std::string_view name, double value, double lo, do
     if (!(value > lo && value <= hi))
         throw invalid_parameter(name, value, "(" + detail::format_number(lo) + ", " + detail::format_number(hi) + "]");
 }
+inline void require_right_open(std::string_view name, double value, double lo, double hi) {
+    if (!(value >= lo && value < hi))
+        throw invalid_parameter(name, value, "[" + detail::format_number(lo) + ", " + detail::format_number(hi) + ")");
+}
 inline void require_positive(std::string_view name, double value) {
     if (!(value > 0.0) || !std::isfinite(value)) throw invalid_parameter(name, value, "(0, inf)");
 }

@@ -18,7 +18,7 @@
 // that moment.
 //
 // Energy: wall work (+ the energy of contacts switched on at an overlap, see bonded_contact_model) = kinetic +
-// elastic (contacts and bonds) + dissipated (contact damping, friction, rolling, bond damping) + the elastic energy
+// elastic (contacts and bonds) + dissipated (contact and local damping, friction, rolling, bond damping) + the elastic energy
 // released by broken bonds; energy_balance_error() is the relative residual. The contact losses are the work the
 // dissipative forces did with the mid-step velocities (forces/midpoint_work.hpp), what the scheme really removed.
 //
@@ -45,6 +45,7 @@
 #include "agglo/core/particles.hpp"
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/forces/contact_forces.hpp"
+#include "agglo/forces/local_damping.hpp"
 #include "agglo/fragments/breakage_criterion.hpp"
 #include "agglo/fragments/breakage_measures.hpp"
 #include "agglo/fragments/fragments.hpp"
@@ -94,6 +95,8 @@ struct compression_params {
     double thick_bond_radius = 0.15e-3;  // m: bonds thicker than this count as thick (k_b (r1 + r2) / 2 in the paper)
     breakage_criterion criterion{};
     bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
+    // alpha of Cundall's local damping (forces/local_damping.hpp), [0, 1); 0: none, as the paper (MUSEN).
+    double local_damping = 0.0;
 
     void validate() const {
         agglo::validate(particle);
@@ -109,6 +112,7 @@ struct compression_params {
         require_positive("skin_fraction", skin_fraction);
         require_positive("thick_bond_radius", thick_bond_radius);
         criterion.validate();
+        validate_local_damping(local_damping);
     }
 };
 
@@ -207,6 +211,7 @@ public:
                 ++broken_count_;
             }
             any_break = !bonded.broken.empty();
+            if (params_.local_damping > 0.0) apply_local_damping(s, params_.local_damping, kick, dissipative_);
         });
         // The losses the dissipative forces really caused in this step (forces/midpoint_work.hpp).
         const midpoint_losses losses = contact_losses_midpoint(state_, dissipative_, dt_, kick,
