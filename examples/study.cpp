@@ -65,9 +65,9 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
                &o.checkpoint_interval);
     cli.flag("--quick", "a few small agglomerates in minutes (prints what it changes; explicit options win)", &o.quick);
     cli.flag("--fast",
-             "the paper's study at 150x fewer steps: wall 50x faster, step 3x longer, rolling resistance off (it "
-             "averages out at the paper's settings but not at a fast wall: docs/accuracy.md), each run stopped after "
-             "its breakage (prints what it changes; explicit options win)",
+             "the paper's study at 150x fewer steps: wall 50x faster, step 3x longer, the rolling torque applied as "
+             "the mean it has at the paper's settings (docs/accuracy.md), each run stopped after its breakage "
+             "(prints what it changes; explicit options win)",
              &o.fast);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     cli.option("--agglomerate-radius", "M", "radius r of the agglomerates, m", &g.agglomerate_radius);
@@ -161,6 +161,12 @@ std::optional<command> parse_command(int argc, char** argv) {
     c.settings.rolling = c.o.choice.rolling == "constant"         ? agglo::study::rolling_model::constant
                          : c.o.choice.rolling == "spring-dashpot" ? agglo::study::rolling_model::spring_dashpot
                                                                   : agglo::study::rolling_model::none;
+    // --fast's chatter mean belongs to the constant rolling torque: another --rolling given with it drops it.
+    const bool chatter_given = std::any_of(args.begin(), args.begin() + parsed_argc, [](const char* a) {
+        return std::string_view(a) == "--rolling-chatter-step";
+    });
+    if (c.settings.rolling != agglo::study::rolling_model::constant && !chatter_given)
+        c.settings.compression.rolling_chatter_step = 0.0;
     // Checked here, before any work, so that under MPI every rank refuses bad input alike.
     c.settings.validate();
     c.shard_size = agglo::study::shard_indices(c.settings.count, c.o.shard, c.o.shards).size();

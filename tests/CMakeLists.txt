@@ -81,6 +81,8 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(compress-bad-speed agglo-compress ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT wall_speed)
   agglo_example_test(compress-bad-deformation agglo-compress ARGS --max-deformation 2 EXPECT_FAIL ERROR_TEXT max_deformation)
   agglo_example_test(compress-bad-local-damping agglo-compress ARGS --local-damping 1 EXPECT_FAIL ERROR_TEXT local_damping)
+  agglo_example_test(compress-bad-chatter-step agglo-compress ARGS --rolling none --rolling-chatter-step 5 EXPECT_FAIL
+    ERROR_TEXT rolling_chatter_step)
   agglo_example_test(compress-bad-dt agglo-compress ARGS --dt-fraction 0 EXPECT_FAIL ERROR_TEXT dt_fraction)
   agglo_example_test(compress-bad-restitution agglo-compress ARGS --restitution 1.5 EXPECT_FAIL ERROR_TEXT restitution)
   agglo_example_test(compress-bad-poisson agglo-compress ARGS --binder-poisson 0.6 EXPECT_FAIL ERROR_TEXT poisson_ratio)

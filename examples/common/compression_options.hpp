@@ -52,6 +52,11 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
                "Cundall's local damping of every particle's resultant force and torque, [0, 1) (0: none, as MUSEN; "
                "PFC loads bonded rock with 0.7)",
                &c.local_damping);
+    cli.option("--rolling-chatter-step", "F",
+               "constant rolling only: cap each particle's rolling torque at its mean under chatter at a step of F "
+               "Rayleigh times, without chatter (0: the law as integrated; --fast in agglo-study sets 5, the "
+               "paper's 0.1 scaled with its 50x faster wall; docs/accuracy.md)",
+               &c.rolling_chatter_step);
     cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
                &c.criterion.largest_fraction);
     cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &c.criterion.min_fragment_particles);

@@ -66,6 +66,7 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
         .add("rayleigh_time_s", run.rayleigh_time())
         .add("breakage_volume", name_of(run.params().criterion.basis))
         .add("local_damping", run.params().local_damping)
+        .add("rolling_chatter_step", run.params().rolling_chatter_step)
         .add("particle_density_kg_per_m3", run.params().particle.density)
         .add("mixing_ratio", info.mixing_ratio)
         .add("seed", info.seed);

@@ -64,6 +64,23 @@ TEST_CASE("compression: local damping is booked as damping loss, and the balance
                     agglo::invalid_parameter);
 }
 
+TEST_CASE("compression: the rolling torque capped at its chatter mean closes the balance; other laws refuse it") {
+    // The cap takes torque off the rolling sums the midpoint losses are taken from (forces/rolling_chatter_mean.hpp),
+    // so the booked rolling loss stays the work the torque did: the balance closes as in the undamped runs (2e-3).
+    // A cap for the paper's step at a 50 times faster wall lowers the rolling loss.
+    auto params = fast_params();
+    const auto plain = compressed<agglo::musen_hertz_mindlin>(params);
+    params.rolling_chatter_step = 50.0 * params.dt_fraction;
+    const auto capped = compressed<agglo::musen_hertz_mindlin>(params);
+    INFO("rolling loss / wall work: " << plain.contact_energy().rolling / plain.wall_work() << " as integrated, "
+                                      << capped.contact_energy().rolling / capped.wall_work() << " capped");
+    CHECK(capped.contact_energy().rolling < plain.contact_energy().rolling);
+    CHECK(capped.energy_balance_error() < 2e-3);
+    CHECK_THROWS_AS(agglo::uniaxial_compression<agglo::hertz_mindlin>(small_agglomerate().spheres,
+                                                                       small_agglomerate().bonds, params),
+                    agglo::invalid_parameter);
+}
+
 TEST_CASE("compression: with contacts excluded across bonds, the energy of contacts switched on by breaks is booked") {
     // The design notes' model: bonded spheres pass into each other, and a bond breaking there starts a Hertz contact
     // at that overlap. The run books that energy; with it the balance closes as above (measured 2.6e-4 at 0.1 m/s).

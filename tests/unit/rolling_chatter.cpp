@@ -6,12 +6,18 @@
 // a coefficient I / dt, which depends on the step and makes the resistance grow with the loading rate:
 //     mean torque = min(M, I w_s / dt).
 // In the paper's compression (0.02 m/s, dt = 0.1 T_R) that is below 1 % of M for a typical particle; at 1 m/s it
-// is 50 times more (docs/accuracy.md, "The rolling torque's chatter").
+// is 50 times more (docs/accuracy.md, "The rolling torque's chatter"). The second case checks the remedy
+// (forces/rolling_chatter_mean.hpp): capped at that mean for the paper's step scaled with the wall speed, the fast
+// run's torque equals the slow run's, smoothly.
 #include <catch2/catch.hpp>
 
 #include <agglo/contact/kinematics.hpp>
 #include <agglo/contact/materials.hpp>
 #include <agglo/contact/rolling/constant_torque.hpp>
+#include <agglo/core/particles.hpp>
+#include <agglo/forces/midpoint_work.hpp>
+#include <agglo/forces/rolling_chatter_mean.hpp>
+#include <agglo/integrate/leapfrog.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -70,4 +76,83 @@ TEST_CASE("the constant rolling torque chatters into a viscous one: mean torque 
         // A spin fast enough for one step's impulse never to reverse it gets the full torque of the continuum law.
         CHECK(mean_resistance(3.0 * moment / viscous, dt, moment, inertia, 200000) == Approx(moment).epsilon(1e-3));
     }
+}
+
+namespace {
+
+// The same drive as mean_resistance, with the law's torque capped at its chatter mean for a step tau
+// (forces/rolling_chatter_mean.hpp) and integrated by leapfrog. Returns the mean resistance, N m, and whether the
+// spin ever turned against the drive in the second half.
+struct capped_run {
+    double resistance = 0.0;
+    bool reversed = false;
+};
+capped_run capped_resistance(double spin_rate, double dt, double tau, double moment, int steps) {
+    const double radius = 2.5e-4;
+    agglo::sphere_packing one;
+    one.push_back(agglo::vec3::Zero(), radius);
+    agglo::particle_state<true> state(one, 2500.0);
+    const agglo::constant_torque_rolling law;
+    agglo::pair_properties p;
+    p.rolling_friction = 0.05;
+    agglo::normal_response n;
+    n.force = moment / (p.rolling_friction * radius);
+    const double spring = moment / 1e-3;
+    agglo::no_history h;
+    agglo::leapfrog integrator(dt);
+    agglo::dissipative_contact_terms terms;
+    double angle = 0.0, drive = 0.0, sum = 0.0;
+    int counted = 0;
+    capped_run out;
+    for (int s = 0; s < steps; ++s) {
+        terms.reset(1);
+        integrator.step(state, [&](agglo::particle_state<true>& st) {
+            agglo::contact_kinematics k;
+            k.spin_i = st.angular_velocities()[0];
+            k.radius_i = radius;
+            const agglo::vec3 rolling = law.evaluate(k, p, n, h, dt).torque_i;
+            drive = -spring * (angle - spin_rate * integrator.time());
+            st.torques()[0] = agglo::vec3(0, 0, drive) + rolling;
+            terms.rolling_torque[0] = rolling;
+            agglo::cap_rolling_torque_at_chatter_mean(st, tau, terms);
+        });
+        angle += dt * state.angular_velocities()[0].z();
+        if (s >= steps / 2) {
+            sum += drive;
+            ++counted;
+            out.reversed = out.reversed || state.angular_velocities()[0].z() < 0.0;
+        }
+    }
+    out.resistance = sum / counted;
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("capped at its chatter mean, the rolling torque of a fast run is the slow run's, without chatter",
+          "[rolling]") {
+    const double radius = 2.5e-4;
+    const double mass = 2500.0 * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+    const double inertia = 0.4 * mass * radius * radius;
+    const double moment = 0.05 * 10.0 * radius;
+    const double dt = 2.74e-8;  // the paper's step
+    const double speed_up = 50.0;
+    for (const double share : {0.05, 0.25, 0.5}) {
+        const double slow_spin = share * moment * dt / inertia;
+        const double slow = mean_resistance(slow_spin, dt, moment, inertia, 200000);
+        // 50 times the spin, three times the step, and the chatter mean of the paper's step scaled by 50.
+        const capped_run fast = capped_resistance(speed_up * slow_spin, 3.0 * dt, speed_up * dt, moment, 20000);
+        INFO("I w / (dt M) = " << share << ": slow, chattering " << slow / moment << " M; fast, capped "
+                               << fast.resistance / moment << " M");
+        // Capped, the torque is smooth, I w / tau exactly at a steady spin: 1 % covers the spring's small lag.
+        CHECK(fast.resistance == Approx(share * moment).epsilon(1e-2));
+        // And it equals the chattering slow run's mean within that one's quantisation (0.07 M, above).
+        CHECK(std::abs(fast.resistance - slow) < 0.07 * moment);
+        CHECK_FALSE(fast.reversed);
+    }
+    // Past the cap the law's own torque, the continuum value M, acts unchanged. Nothing damps the spring's
+    // oscillation about the spin then, so the mean is taken over many of its periods (about 440 steps each).
+    const capped_run spinning = capped_resistance(3.0 * moment * speed_up * dt / inertia, 3.0 * dt, speed_up * dt,
+                                                  moment, 400000);
+    CHECK(spinning.resistance == Approx(moment).epsilon(1e-3));
 }

@@ -287,12 +287,15 @@ TEST_CASE("study: figures and report from a small results file") {
     CHECK(md.find("lowest on [0, 1] at a = 1.00") != std::string::npos);
 }
 
-TEST_CASE("study: the --fast preset changes the wall speed, the step, the rolling, the sampling and the stop") {
+TEST_CASE("study: the --fast preset changes the wall speed, the step, the rolling's chatter, the sampling, the stop") {
     study_settings paper, fast;
     const auto changes = apply_fast(fast);
     CHECK(fast.compression.wall_speed == fast_wall_speed);
     CHECK(fast.compression.dt_fraction == fast_dt_fraction);
-    CHECK(fast.rolling == rolling_model::none);
+    CHECK(fast.rolling == paper.rolling);
+    // The paper's step in Rayleigh times, times the wall's speed-up: the chatter mean the paper's runs had.
+    CHECK(fast.compression.rolling_chatter_step ==
+          Approx(paper.compression.dt_fraction * fast_wall_speed / paper.compression.wall_speed).epsilon(1e-12));
     // The same force samples per metre of wall travel as the paper's 0.4 ms at 0.02 m/s.
     CHECK(fast.compression.output_interval * fast.compression.wall_speed ==
           Approx(paper.compression.output_interval * paper.compression.wall_speed).epsilon(1e-12));
@@ -306,7 +309,7 @@ TEST_CASE("study: the --fast preset changes the wall speed, the step, the rollin
     REQUIRE(changes.size() == 5);
     CHECK(changes[0].option == "--wall-speed");
     CHECK(changes[1].option == "--dt-fraction");
-    CHECK(changes[2].option == "--rolling");
-    CHECK(changes[2].value == "none");
+    CHECK(changes[2].option == "--rolling-chatter-step");
+    CHECK(changes[2].value == "5");
     CHECK(settings_manifest(fast) != settings_manifest(paper));  // no resume or merge across the two
 }

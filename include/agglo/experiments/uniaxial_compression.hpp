@@ -46,6 +46,7 @@
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/forces/contact_forces.hpp"
 #include "agglo/forces/local_damping.hpp"
+#include "agglo/forces/rolling_chatter_mean.hpp"
 #include "agglo/fragments/breakage_criterion.hpp"
 #include "agglo/fragments/breakage_measures.hpp"
 #include "agglo/fragments/fragments.hpp"
@@ -97,6 +98,9 @@ struct compression_params {
     bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
     // alpha of Cundall's local damping (forces/local_damping.hpp), [0, 1); 0: none, as the paper (MUSEN).
     double local_damping = 0.0;
+    // Constant-torque rolling only: each particle's rolling torque capped at its mean under chatter at a step of
+    // this many smallest Rayleigh times (forces/rolling_chatter_mean.hpp), >= 0; 0: the law as integrated.
+    double rolling_chatter_step = 0.0;
 
     void validate() const {
         agglo::validate(particle);
@@ -113,6 +117,7 @@ struct compression_params {
         require_positive("thick_bond_radius", thick_bond_radius);
         criterion.validate();
         validate_local_damping(local_damping);
+        require_non_negative("rolling_chatter_step", rolling_chatter_step);
     }
 };
 
@@ -148,6 +153,9 @@ public:
                          Law law = {})
         : params_(params), law_(law), bond_law_(params.binder), pairs_(1.0), wall_contacts_(1.0) {
         params_.validate();
+        if (!std::is_same_v<typename Law::rolling_type, constant_torque_rolling> && params_.rolling_chatter_step != 0.0)
+            throw invalid_parameter("rolling_chatter_step", params_.rolling_chatter_step,
+                                    "0 (the chatter mean belongs to the constant rolling torque, not to this law)");
         if (spheres.size() < 2) throw invalid_parameter("particles", static_cast<double>(spheres.size()), "[2, inf)");
         state_ = particle_state<true>(spheres, params_.particle.density);
         materials_ = material_table(params_.particle, params_.particle_particle);
@@ -203,6 +211,9 @@ public:
             const auto on_walls =
                 accumulate_wall_forces(s, law_, std::span<plane_wall>(walls_), wall_contacts_, materials_, options);
             step_energy = between.energy + on_walls.energy;
+            if constexpr (std::is_same_v<typename Law::rolling_type, constant_torque_rolling>)
+                if (params_.rolling_chatter_step > 0.0)
+                    cap_rolling_torque_at_chatter_mean(s, params_.rolling_chatter_step * rayleigh_time_, dissipative_);
             const auto bonded = accumulate_bond_forces(s, bonds_, bond_law_, integrator_.time(), dt_);
             for (const bond_break& b : bonded.broken) {
                 if (params_.bonded_contacts == bonded_contact_model::excluded)

@@ -97,6 +97,7 @@ struct study_settings {
         .add("debris_particles", fmt::format("{}", c.criterion.min_fragment_particles))
         .add("breakage_volume", name_of(c.criterion.basis))
         .add("local_damping", c.local_damping)
+        .add("rolling_chatter_step", c.rolling_chatter_step)
         .add("bonded_contacts", c.bonded_contacts == bonded_contact_model::parallel ? "parallel" : "excluded")
         .add("rolling", rolling_model_name(s.rolling));
     return j.str() + "\n";
@@ -127,31 +128,32 @@ struct preset_change {
             {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
 }
 
-// The paper's study, agglomerates and materials at 150 times fewer steps: the wall 50 times faster, the step 3 times
-// longer, no rolling resistance, each run stopped shortly after its primary breakage. Why the rolling resistance goes:
-// MUSEN's constant rolling torque, integrated explicitly, chatters into a viscous torque I w / dt
-// (tests/unit/rolling_chatter.cpp), which at the paper's wall speed is below 1 % of its nominal value and whose
-// removal at the paper's settings leaves the force curve within the run-to-run scatter; a faster wall spins the
-// particles faster and so makes that torque act, which is what raised the maximum forces of the faster wall by 10
-// to 12 % before. Without it the curve hardly depends on the step (docs/accuracy.md, "The rolling torque's
-// chatter"). docs/benchmarks.md compares the preset with the paper's settings agglomerate by agglomerate.
+// The paper's study, agglomerates, materials and contact law at 150 times fewer steps: the wall 50 times faster, the
+// step 3 times longer, each run stopped shortly after its primary breakage, and MUSEN's rolling torque applied as
+// the mean it has at the paper's settings. Why the last: integrated explicitly, the constant rolling torque chatters
+// into a viscous torque I w / dt (tests/unit/rolling_chatter.cpp). A wall 50 times faster spins the particles 50
+// times faster, so at the same step the law would resist 50 times more (the earlier --fast, the wall alone: maximum
+// forces 10 to 12 % high, breakage energies 14 %); switched off, breakage came early (energies 10 % low). Capped at
+// I w / (50 x 0.1 T_R), each particle feels what it felt at the paper's settings (forces/rolling_chatter_mean.hpp),
+// and the curve hardly depends on the step. docs/benchmarks.md compares the preset with the paper's settings
+// agglomerate by agglomerate; docs/accuracy.md, "The rolling torque's chatter", has the single-agglomerate curves.
 inline constexpr double fast_wall_speed = 1.0;   // m/s
 inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh time
 [[nodiscard]] inline std::vector<preset_change> apply_fast(study_settings& s) {
     const double speed_up = fast_wall_speed / s.compression.wall_speed;
     const double step_up = fast_dt_fraction / s.compression.dt_fraction;
+    s.compression.rolling_chatter_step = s.compression.dt_fraction * speed_up;
     s.compression.output_interval /= speed_up;
     s.compression.wall_speed = fast_wall_speed;
     s.compression.dt_fraction = fast_dt_fraction;
     s.compression.stop_after_break = true;
-    s.rolling = rolling_model::none;
     return {{"--wall-speed", fmt::format("{}", fast_wall_speed),
              fmt::format("{:.3g}x the paper's 0.02 m/s: {:.3g}x fewer steps", speed_up, speed_up)},
             {"--dt-fraction", fmt::format("{}", fast_dt_fraction),
              fmt::format("{:.3g}x the paper's step: {:.3g}x fewer steps", step_up, step_up)},
-            {"--rolling", rolling_model_name(rolling_model::none),
-             "the paper's rolling torque chatters into I w / dt, below 1 % of its nominal value at the paper's wall "
-             "speed; a fast wall would make it act"},
+            {"--rolling-chatter-step", fmt::format("{:.3g}", s.compression.rolling_chatter_step),
+             "the rolling torque as it averages at the paper's step and wall speed (it chatters into I w / dt), "
+             "which the faster wall would otherwise multiply"},
             {"--output-interval", fmt::format("{}", s.compression.output_interval),
              "the paper's force samples per mm of displacement"},
             {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};

@@ -1,0 +1,46 @@
+// The mean of MUSEN's constant rolling torque under chatter, applied without the chatter: each particle's total
+// constant rolling torque (the sum over its contacts of -mu_r |F_n,el| r_i w_i / |w_i|, contact/rolling/
+// constant_torque.hpp; every term points along -w_i) is capped at
+//     |T_roll,i| <= I_i |w_i| / tau,
+// which is what the law delivers on average when it is integrated explicitly with a step tau
+// (tests/unit/rolling_chatter.cpp: mean torque min(M, I w / dt)).
+//
+// Why: at the paper's settings (0.02 m/s, dt = 0.1 T_R) that mean, not the nominal torque, is the rolling resistance
+// the agglomerates feel. A wall s times faster turns the particles s times faster, so the same law at the same step
+// resists s times more; capped with tau = s x the paper's step, the fast run feels the resistance the paper's run
+// felt at the corresponding moment (a viscous torque, which is what keeps the same value under the time scaling).
+// With tau far above the step the capped torque cannot reverse a spin within one step, so it does not chatter.
+// Cost: O(N) per step, after the contact forces of the step have been summed.
+#pragma once
+
+#include <cstddef>
+
+#include "agglo/core/concepts.hpp"
+#include "agglo/core/error.hpp"
+#include "agglo/core/vec.hpp"
+#include "agglo/forces/midpoint_work.hpp"
+
+namespace agglo {
+
+// Caps the rolling torques summed in `terms` (by the contact drivers, constant-torque rolling only) at I |w| / tau
+// (tau in s, > 0) and takes the excess off the state's torques. The spins must still be the half-step ones the
+// contact law saw.
+template <RotationalState S>
+void cap_rolling_torque_at_chatter_mean(S& state, double tau, dissipative_contact_terms& terms) {
+    require_positive("tau", tau);
+    auto w = state.angular_velocities();
+    auto t = state.torques();
+    auto inverse_inertia = state.inverse_inertias();
+    const std::size_t n = terms.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const vec3 rolling = terms.rolling_torque[i];
+        const double magnitude = rolling.norm();
+        const double mean = vec3(w[i]).norm() / (inverse_inertia[i] * tau);
+        if (!(magnitude > mean)) continue;
+        const vec3 capped = (mean / magnitude) * rolling;
+        t[i] = vec3(t[i]) + (capped - rolling);
+        terms.rolling_torque[i] = capped;
+    }
+}
+
+}  // namespace agglo
