@@ -17,10 +17,15 @@
 // force up to it is tracked every step (not only at output times), and the breakage energy is the wall work up to
 // that moment.
 //
+// Options beyond the paper's model, off by default: Cundall's local damping (forces/local_damping.hpp) and, for the
+// constant rolling torque, its chatter mean at a chosen step (forces/rolling_chatter_mean.hpp), which agglo-study
+// --fast uses to run a faster wall with the rolling resistance the paper's settings had.
+//
 // Energy: wall work (+ the energy of contacts switched on at an overlap, see bonded_contact_model) = kinetic +
-// elastic (contacts and bonds) + dissipated (contact and local damping, friction, rolling, bond damping) + the elastic energy
-// released by broken bonds; energy_balance_error() is the relative residual. The contact losses are the work the
-// dissipative forces did with the mid-step velocities (forces/midpoint_work.hpp), what the scheme really removed.
+// elastic (contacts and bonds) + dissipated (contact and local damping, friction, rolling, bond damping) + the
+// elastic energy released by broken bonds; energy_balance_error() is the relative residual. The contact losses are
+// the work the dissipative forces did with the mid-step velocities (forces/midpoint_work.hpp), what the scheme
+// really removed.
 //
 // Cost per step: O(N) integration and list checks, O(contacts) and O(bonds) forces; O(N + bonds) per step with breaks.
 #pragma once

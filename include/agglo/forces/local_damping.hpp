@@ -8,10 +8,11 @@
 //
 // Why: over a cycle of an oscillation it removes about 4 alpha of the oscillation's energy (for small alpha, as a
 // dashpot of damping ratio alpha / pi would), whatever the frequency, and it acts only where a particle's resultant
-// force is out of balance: in a loading slow enough to be quasi-static the resultants vanish and so does the damping. That is why PFC's bonded-particle model loads with it at alpha = 0.7: the
-// agglomerate settles after each bond break in a few periods instead of ringing on through its undamped bonds,
-// so a faster wall reaches the quasi-static answer. It is not in the paper's (MUSEN's) model; alpha = 0 leaves the
-// forces untouched and costs nothing.
+// force is out of balance: in a loading slow enough to be quasi-static the resultants vanish and so does the
+// damping. PFC's bonded-particle model loads with alpha = 0.7 so that the rock settles after each bond break instead
+// of ringing on. In the paper's compression it does not help a faster wall: it also resists the acceleration the
+// wall imposes, and the force curve stiffens with alpha (docs/accuracy.md, "The rolling torque's chatter"). It is
+// not in the paper's (MUSEN's) model; alpha = 0 leaves the forces untouched and costs nothing.
 //
 // Energy: the reductions are added to the step's dissipative contact terms (forces/midpoint_work.hpp), whose
 // mid-step work is booked as damping loss, so an energy balance still closes.
