@@ -161,12 +161,19 @@ std::optional<command> parse_command(int argc, char** argv) {
     c.settings.rolling = c.o.choice.rolling == "constant"         ? agglo::study::rolling_model::constant
                          : c.o.choice.rolling == "spring-dashpot" ? agglo::study::rolling_model::spring_dashpot
                                                                   : agglo::study::rolling_model::none;
-    // --fast's chatter mean belongs to the constant rolling torque: another --rolling given with it drops it.
+    // --fast's chatter mean is derived from the wall speed and belongs to the constant rolling torque, so it is
+    // derived again after the explicit options: another --wall-speed moves it, another --rolling drops it.
     const bool chatter_given = std::any_of(args.begin(), args.begin() + parsed_argc, [](const char* a) {
         return std::string_view(a) == "--rolling-chatter-step";
     });
-    if (c.settings.rolling != agglo::study::rolling_model::constant && !chatter_given)
-        c.settings.compression.rolling_chatter_step = 0.0;
+    if (c.o.fast && !chatter_given) {
+        auto& chatter = c.settings.compression.rolling_chatter_step;
+        chatter = c.settings.rolling == agglo::study::rolling_model::constant
+                      ? agglo::study::paper_rolling_chatter_step(c.settings.compression.wall_speed)
+                      : 0.0;
+        for (auto& q : preset)
+            if (q.option == "--rolling-chatter-step") q.value = fmt::format("{:.3g}", chatter);
+    }
     // Checked here, before any work, so that under MPI every rank refuses bad input alike.
     c.settings.validate();
     c.shard_size = agglo::study::shard_indices(c.settings.count, c.o.shard, c.o.shards).size();

@@ -296,6 +296,7 @@ TEST_CASE("study: the --fast preset changes the wall speed, the step, the rollin
     // The paper's step in Rayleigh times, times the wall's speed-up: the chatter mean the paper's runs had.
     CHECK(fast.compression.rolling_chatter_step ==
           Approx(paper.compression.dt_fraction * fast_wall_speed / paper.compression.wall_speed).epsilon(1e-12));
+    CHECK(paper_rolling_chatter_step(0.5) == Approx(2.5).epsilon(1e-12));
     // The same force samples per metre of wall travel as the paper's 0.4 ms at 0.02 m/s.
     CHECK(fast.compression.output_interval * fast.compression.wall_speed ==
           Approx(paper.compression.output_interval * paper.compression.wall_speed).epsilon(1e-12));

@@ -139,10 +139,18 @@ struct preset_change {
 // agglomerate by agglomerate; docs/accuracy.md, "The rolling torque's chatter", has the single-agglomerate curves.
 inline constexpr double fast_wall_speed = 1.0;   // m/s
 inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh time
+
+// The chatter step (in Rayleigh times) that gives a run at wall_speed (m/s) the rolling resistance of the paper's
+// settings: the paper's step times the speed-up over the paper's wall.
+[[nodiscard]] inline double paper_rolling_chatter_step(double wall_speed) {
+    const compression_params paper;
+    return paper.dt_fraction * wall_speed / paper.wall_speed;
+}
+
 [[nodiscard]] inline std::vector<preset_change> apply_fast(study_settings& s) {
     const double speed_up = fast_wall_speed / s.compression.wall_speed;
     const double step_up = fast_dt_fraction / s.compression.dt_fraction;
-    s.compression.rolling_chatter_step = s.compression.dt_fraction * speed_up;
+    s.compression.rolling_chatter_step = paper_rolling_chatter_step(fast_wall_speed);
     s.compression.output_interval /= speed_up;
     s.compression.wall_speed = fast_wall_speed;
     s.compression.dt_fraction = fast_dt_fraction;
@@ -153,7 +161,7 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
              fmt::format("{:.3g}x the paper's step: {:.3g}x fewer steps", step_up, step_up)},
             {"--rolling-chatter-step", fmt::format("{:.3g}", s.compression.rolling_chatter_step),
              "the rolling torque as it averages at the paper's step and wall speed (it chatters into I w / dt), "
-             "which the faster wall would otherwise multiply"},
+             "which the faster wall would otherwise multiply; follows an explicit --wall-speed"},
             {"--output-interval", fmt::format("{}", s.compression.output_interval),
              "the paper's force samples per mm of displacement"},
             {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
