@@ -42,6 +42,7 @@ extern "C" void on_stop_signal(int) { stop_signal = 1; }
 struct program_options {
     fs::path out = "agglo-study-out";
     std::uint64_t workers = 0, shard = 0, shards = 1;
+    std::string indices;
     double checkpoint_interval = 60.0;
     bool quick = false, fast = false, quiet = false;
     agglo::cli::compression_choices choice;
@@ -61,6 +62,10 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
     cli.option("--shard", "K", "run only the agglomerates i with i mod M = K (0-based; e.g. a job array's task id)",
                &o.shard);
     cli.option("--shards", "M", "number of shards", &o.shards);
+    cli.option("--indices", "LIST",
+               "run only these agglomerates of the study, e.g. 3,10-12 (0-based; with a shard, those of the shard): "
+               "to pair chosen agglomerates at other settings with a whole study (--compare)",
+               &o.indices);
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints of a running compression",
                &o.checkpoint_interval);
     cli.flag("--quick", "a few small agglomerates in minutes (prints what it changes; explicit options win)", &o.quick);
@@ -93,7 +98,14 @@ struct command {
     agglo::study::study_settings settings;
     program_options o;
     std::vector<std::string> notes;  // for report.md
-    std::size_t shard_size = 0;      // agglomerates of the shard
+    std::vector<std::uint64_t> only;  // --indices, ascending; empty: all
+    std::size_t shard_size = 0;      // agglomerates of the shard (and of --indices)
+    [[nodiscard]] bool selected(std::uint64_t i) const {
+        return i % o.shards == o.shard && (only.empty() || std::ranges::binary_search(only, i));
+    }
+    [[nodiscard]] std::vector<std::uint64_t> selection() const {
+        return agglo::study::selected_indices(settings.count, o.shard, o.shards, only);
+    }
     bool merging = false;
     std::vector<fs::path> merge_folders;
     std::vector<fs::path> compare_folders;  // reference, candidate
@@ -131,7 +143,8 @@ std::optional<command> parse_command(int argc, char** argv) {
         "Killed and started again with the same options, it continues where it stopped. Shards: run\n"
         "--shard K --shards M --out DIR_K for K = 0..M-1, then: agglo-study --merge DIR_0 ... DIR_M-1 --out DIR.\n"
         "agglo-study --compare REF CANDIDATE --out DIR: are the candidate study's band means within the statistical\n"
-        "error of the reference's (the same agglomerates, other settings)? Writes DIR/comparison.md."
+        "error of the reference's (the same agglomerates, other settings)? Writes DIR/comparison.md. The reference\n"
+        "may hold chosen agglomerates alone (--indices): their paired bias is then bounded in the whole study's errors."
 #if AGGLO_STUDY_MPI
         "\nUnder mpirun -np N, the N ranks share one study (the same command; DIR on a file system every node sees)."
 #endif
@@ -176,7 +189,11 @@ std::optional<command> parse_command(int argc, char** argv) {
     }
     // Checked here, before any work, so that under MPI every rank refuses bad input alike.
     c.settings.validate();
-    c.shard_size = agglo::study::shard_indices(c.settings.count, c.o.shard, c.o.shards).size();
+    if (!c.o.indices.empty()) c.only = agglo::study::parse_index_list(c.o.indices, c.settings.count);
+    c.shard_size = c.selection().size();
+    if (!c.only.empty() && c.shard_size == 0)
+        throw agglo::cli::usage_error(fmt::format("--indices {} has no agglomerate of shard {} of {}", c.o.indices,
+                                                  c.o.shard, c.o.shards));
     if (!preset.empty()) {
         std::string changed;
         for (const auto& q : preset) {
@@ -237,6 +254,7 @@ agglo::study::run_options run_options_for(const command& c, bool tty) {
     run.out = c.o.out;
     run.shard = c.o.shard;
     run.shards = c.o.shards;
+    run.only = c.only;
     run.checkpoint_interval_s = c.o.checkpoint_interval;
     run.progress_interval_s = tty ? 1.0 : 60.0;
     run.stop_requested = [] { return stop_signal != 0; };
@@ -255,7 +273,8 @@ agglo::study::run_options run_options_for(const command& c, bool tty) {
 }
 
 std::string run_heading(const command& c) {
-    return fmt::format("{} agglomerates{}, master seed {}", c.shard_size,
+    return fmt::format("{} agglomerates{}{}, master seed {}", c.shard_size,
+                       c.only.empty() ? "" : fmt::format(" (--indices {})", c.o.indices),
                        c.o.shards > 1 ? fmt::format(" (shard {} of {}, of {} in all)", c.o.shard, c.o.shards,
                                                     c.settings.count)
                                       : "",
@@ -270,7 +289,7 @@ agglo::study::collected_study collect_run(const command& c, std::size_t expected
     for (int attempt = 0;; ++attempt) {
         agglo::study::collected_study study = agglo::study::collect_study(folders);
         const auto found = static_cast<std::size_t>(std::ranges::count_if(
-            study.records, [&](const agglo::study::study_record& r) { return r.index % c.o.shards == c.o.shard; }));
+            study.records, [&](const agglo::study::study_record& r) { return c.selected(r.index); }));
         if (found >= expected || !other_nodes || attempt == 60) return study;
         if (attempt == 0 && !c.o.quiet)
             fmt::print(stderr, "waiting for {} records from other nodes to appear in {}\n", expected - found,
@@ -326,7 +345,7 @@ int run_ranks(const agglo::mpi_study::session& mpi, const command& c) {
         try {
             agglo::study::claim_folder(c.o.out, c.settings);
             fs::create_directories(c.o.out / "agglomerates");
-            for (const std::uint64_t i : agglo::study::shard_indices(c.settings.count, c.o.shard, c.o.shards)) {
+            for (const std::uint64_t i : c.selection()) {
                 if (fs::exists(agglo::study::agglomerate_path(c.o.out, i, "json"))) ++plan.finished_before;
                 else plan.pending.push_back(i);
             }

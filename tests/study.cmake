@@ -30,6 +30,16 @@ if(AGGLO_BUILD_EXAMPLES)
     ARGS --quiet --compare ${study_out}/study-tiny ${study_out}/study-merge --out ${study_out}/study-compare
     FILES comparison.md)
   set_tests_properties("example: study-compare" PROPERTIES DEPENDS "example: study-tiny;example: study-merge")
+  # Chosen agglomerates (--indices), as a reference paired with the whole study.
+  agglo_example_test(study-indices agglo-study ARGS ${study_tiny} --indices 1,3 --out ${study_out}/study-indices
+    FILES results.csv agglomerates/agglomerate_000001.json agglomerates/agglomerate_000003.json)
+  agglo_example_test(study-compare-chosen agglo-study
+    ARGS --quiet --compare ${study_out}/study-indices ${study_out}/study-tiny --out ${study_out}/study-compare-chosen
+    FILES comparison.md)
+  set_tests_properties("example: study-compare-chosen" PROPERTIES DEPENDS "example: study-tiny;example: study-indices")
+  agglo_example_test(study-bad-indices agglo-study ARGS --indices 5-2 EXPECT_FAIL ERROR_TEXT indices)
+  agglo_example_test(study-indices-of-no-shard agglo-study ARGS --count 4 --indices 1 --shard 0 --shards 2 EXPECT_FAIL
+    ERROR_TEXT "no agglomerate of shard")
   agglo_example_test(study-compare-one agglo-study ARGS --compare ${study_out}/study-tiny EXPECT_FAIL
     ERROR_TEXT "two folders")
   agglo_example_test(study-bad-count agglo-study ARGS --count 0 EXPECT_FAIL ERROR_TEXT count)

@@ -255,6 +255,7 @@ private:
                 study::run_options one = options_;
                 one.shard = *index;  // shard_indices(count, i, count) = {i}
                 one.shards = settings_.count;
+                one.only.clear();
                 one.workers = 1;
                 one.progress_interval_s = 1.0;
                 one.on_progress = [this, slot](const study::study_progress& p) { fraction_[slot] = p.fraction; };

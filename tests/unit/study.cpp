@@ -54,12 +54,13 @@ fs::path fresh_folder(const std::string& name) {
 }
 
 collected_study run_into(const fs::path& out, const study_settings& s, unsigned workers, std::uint64_t shard = 0,
-                         std::uint64_t shards = 1) {
+                         std::uint64_t shards = 1, const std::vector<std::uint64_t>& only = {}) {
     run_options o;
     o.out = out;
     o.workers = workers;
     o.shard = shard;
     o.shards = shards;
+    o.only = only;
     const run_summary summary = run_study(s, o);
     REQUIRE_FALSE(summary.interrupted);
     const fs::path folders[] = {out};
@@ -132,6 +133,21 @@ TEST_CASE("study: shards deal the indices round robin, every index to exactly on
     CHECK_THROWS_AS(shard_indices(10, 0, 0), agglo::invalid_parameter);
 }
 
+TEST_CASE("study: an index list keeps its indices once each, in order, and refuses what is not one") {
+    using list = std::vector<std::uint64_t>;
+    CHECK(parse_index_list("3", 300) == list{3});
+    CHECK(parse_index_list("12,3-5,4,299", 300) == list{3, 4, 5, 12, 299});
+    CHECK(parse_index_list("7-7", 10) == list{7});
+    for (const char* bad : {"", ",", "1,", "a", "1-", "-3", "5-2", "3.5", "1 2", "300", "0-300", "99999999999999999999"}) {
+        INFO("\"" << bad << "\"");
+        CHECK_THROWS_WITH(parse_index_list(bad, 300), Catch::StartsWith("indices: \""));
+    }
+    CHECK_THROWS_WITH(parse_index_list("300", 300), Catch::Contains("not in [0, 300)"));
+    CHECK(selected_indices(10, 1, 2, {}) == list{1, 3, 5, 7, 9});
+    CHECK(selected_indices(10, 1, 2, {2, 3, 4, 5}) == list{3, 5});
+    CHECK(selected_indices(10, 0, 1, {2, 9}) == list{2, 9});
+}
+
 TEST_CASE("study: a record survives its file exactly, 64-bit seed and missing values included") {
     study_record r;
     r.index = 12;
@@ -192,6 +208,21 @@ TEST_CASE("study: shards merged equal one run, and folders of different studies 
     folders.push_back(fresh_folder("other_study"));
     run_into(folders.back(), other, 1);
     CHECK_THROWS_AS(collect_study(folders), study_mismatch);
+}
+
+TEST_CASE("study: chosen agglomerates come out as the whole study has them, and the rest completes it") {
+    const fs::path chosen = fresh_folder("chosen");
+    const collected_study part = run_into(chosen, tiny_settings(), 2, 0, 1, {1, 4});
+    REQUIRE(part.records.size() == 2);
+    CHECK(part.records[0].index == 1);
+    CHECK(part.records[1].index == 4);
+    CHECK(part.missing == std::vector<std::uint64_t>{0, 2, 3, 5});
+    // Of shard 0 of 2 (0, 2, 4) the list {1, 2, 5} keeps 2 alone.
+    const fs::path odd = fresh_folder("chosen_of_shard");
+    CHECK(run_into(odd, tiny_settings(), 1, 0, 2, {1, 2, 5}).records.size() == 1);
+    run_into(chosen, tiny_settings(), 2, 0, 1, {0, 2, 3, 5});
+    const fs::path folders[] = {chosen};
+    require_same_results(reference(), collect_study(folders));
 }
 
 TEST_CASE("study: killed and started again, it loses nothing and recomputes nothing finished") {

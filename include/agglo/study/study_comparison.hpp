@@ -11,6 +11,12 @@
 //   paired        mean and standard error of candidate - reference over the agglomerates with a value in both: the
 //                 bias of the settings with the scatter between agglomerates taken out, far sharper than the shift
 //                 when the two studies share agglomerates
+//   bias bound    (|paired mean| + 2 SE_paired) / band error, where the band error is the SE of the band mean of the
+//                 study with more values there: the paired bias's upper 95 % bound in units of the whole study's
+//                 statistical error. Below 1, the candidate's band mean is shown to be within the error; with a
+//                 reference of chosen agglomerates (agglo-study --indices) this is the test that can pass, since
+//                 its band means are of a few agglomerates. Pooled rows over all a (force, energy, deformation)
+//                 give the sharpest bound and take no part in the verdict on the report.
 // Rows are matched by index; a pair whose seeds differ is refused (two different studies). Cost: O(rows) per
 // statistic.
 #pragma once
@@ -41,10 +47,22 @@ struct compared_statistic {
     [[nodiscard]] bool within_error() const {
         return reference.count() >= 2 && candidate.count() >= 1 && std::abs(shift()) <= reference.sem();
     }
+    [[nodiscard]] double band_error() const {
+        return (candidate.count() > reference.count() ? candidate : reference).sem();
+    }
+    [[nodiscard]] double paired_relative() const { return paired_difference.mean() / reference.mean(); }
+    // NaN with fewer than two pairs; 0 for pairs that agree exactly, even where every value is the same (a band
+    // in which all break has a band error of 0 in its share broken).
+    [[nodiscard]] double bias_bound_in_band_errors() const {
+        if (paired_difference.count() < 2) return std::numeric_limits<double>::quiet_NaN();
+        const double bound = std::abs(paired_difference.mean()) + 2.0 * paired_difference.sem();
+        return bound == 0.0 ? 0.0 : bound / band_error();
+    }
 };
 
 struct study_comparison {
-    std::vector<compared_statistic> statistics;
+    std::vector<compared_statistic> statistics;  // the report's
+    std::vector<compared_statistic> pooled;      // force, energy and deformation over all a: paired bias only
     std::size_t paired_rows = 0;  // agglomerates present in both studies
 
     [[nodiscard]] bool all_within_error() const {
@@ -72,8 +90,14 @@ struct statistic_spec {
     return s;
 }
 
+[[nodiscard]] inline std::vector<statistic_spec> pooled_statistics() {
+    return {{"max_force_before_break_N", 0.0, 1.0}, {"breakage_energy_J_per_kg", 0.0, 1.0},
+            {"deformation_at_break", 0.0, 1.0}};
+}
+
 [[nodiscard]] inline study_comparison compare_studies(const io::csv_table& reference, const io::csv_table& candidate,
-                                                      const std::vector<statistic_spec>& specs = report_statistics()) {
+                                                      const std::vector<statistic_spec>& specs = report_statistics(),
+                                                      const std::vector<statistic_spec>& pooled = pooled_statistics()) {
     const auto ref_index = reference.column("index"), cand_index = candidate.column("index");
     const auto ref_seed = reference.column("seed"), cand_seed = candidate.column("seed");
     const auto ref_a = reference.column("mixing_ratio"), cand_a = candidate.column("mixing_ratio");
@@ -91,7 +115,7 @@ struct statistic_spec {
         partner[k] = it->second;
         ++out.paired_rows;
     }
-    for (const statistic_spec& spec : specs) {
+    const auto compare_one = [&](const statistic_spec& spec) {
         const auto ref_y = reference.column(spec.column), cand_y = candidate.column(spec.column);
         compared_statistic s{spec.column, spec.a_lo, spec.a_hi, {}, {}, {}};
         const auto in_band = [&](double a) { return a >= spec.a_lo && a <= spec.a_hi; };
@@ -103,8 +127,10 @@ struct statistic_spec {
             if (partner[k] < cand_y.size() && std::isfinite(cand_y[partner[k]]))
                 s.paired_difference.add(cand_y[partner[k]] - ref_y[k]);
         }
-        out.statistics.push_back(std::move(s));
-    }
+        return s;
+    };
+    for (const statistic_spec& spec : specs) out.statistics.push_back(compare_one(spec));
+    for (const statistic_spec& spec : pooled) out.pooled.push_back(compare_one(spec));
     return out;
 }
 
@@ -127,15 +153,45 @@ struct statistic_spec {
         if (!with_error || s.count() < 2) return fmt::format("{:.4g} ({})", s.mean(), s.count());
         return fmt::format("{:.4g} +- {:.2g} ({})", s.mean(), s.sem(), s.count());
     };
+    const auto name = [](const compared_statistic& s) {
+        return s.column == "breakage_detected" ? std::string("share broken") : s.column;
+    };
     for (const auto& s : c.statistics) {
         const double z = s.shift_in_errors();
-        md += fmt::format("| {} | [{:g}, {:g}] | {} | {} | {} | {} | {} |\n",
-                          s.column == "breakage_detected" ? "share broken" : s.column, s.a_lo, s.a_hi,
+        md += fmt::format("| {} | [{:g}, {:g}] | {} | {} | {} | {} | {} |\n", name(s), s.a_lo, s.a_hi,
                           cell(s.reference, true), cell(s.candidate, false),
                           std::isfinite(z) ? fmt::format("{:+.2f}", z) : "n/a", s.within_error() ? "yes" : "**no**",
                           cell(s.paired_difference, true));
     }
-    return md;
+    std::size_t bounded = 0, bounds = 0;
+    std::string rows;
+    const auto bias_row = [&](const compared_statistic& s) {
+        const double bound = s.bias_bound_in_band_errors(), relative = s.paired_relative();
+        if (std::isfinite(bound)) {
+            ++bounds;
+            bounded += bound < 1.0;
+        }
+        const double band = s.band_error();
+        rows += fmt::format("| {} | [{:g}, {:g}] | {} | {} | {} | {} |\n", name(s), s.a_lo, s.a_hi,
+                            cell(s.paired_difference, true),
+                            std::isfinite(relative) ? fmt::format("{:+.1f} %", 100.0 * relative) : "n/a",
+                            std::isfinite(band) ? fmt::format("{:.2g} ({})", band,
+                                                              std::max(s.reference.count(), s.candidate.count()))
+                                                : "n/a",
+                            std::isfinite(bound) ? fmt::format("{:.2f}{}", bound, bound < 1.0 ? "" : " **>= 1**")
+                                                 : "n/a");
+    };
+    for (const auto& s : c.statistics) bias_row(s);
+    for (const auto& s : c.pooled) bias_row(s);
+    md += fmt::format("\n## Paired bias\n\nThe band error is the SE of the band mean of the study with more values in "
+                      "the band. The bound, (|paired mean| + 2 SE) / band error, is the bias's upper 95 % bound in "
+                      "band errors: below 1, the candidate's band mean is within the statistical error even where "
+                      "the reference holds only a few chosen agglomerates. {} of {} bounds are below 1. The rows "
+                      "over a in [0, 1] pool the bands.\n\n| statistic | a | paired difference (n) | of the "
+                      "reference mean | band error (n) | bias bound / band error |\n| --- | --- | --- | --- | --- | "
+                      "--- |\n",
+                      bounded, bounds);
+    return md + rows;
 }
 
 }  // namespace agglo::study

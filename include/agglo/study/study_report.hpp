@@ -134,8 +134,8 @@ inline double fitted_minimum_at(const io::quadratic_fit& f) {
         for (const auto& [index, what] : ctx.failures) md += fmt::format("- {}: {}\n", index, what);
     }
     if (!ctx.missing.empty() && ctx.missing.size() < ctx.planned) {
-        md += fmt::format("\n{} planned agglomerates have no result here (other shards, or not yet run); "
-                          "merge the shards with agglo-study --merge.\n", ctx.missing.size());
+        md += fmt::format("\n{} planned agglomerates have no result here (other shards, not chosen by --indices, or not "
+                          "yet run); merge the shards with agglo-study --merge.\n", ctx.missing.size());
     }
     return md;
 }

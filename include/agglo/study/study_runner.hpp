@@ -6,7 +6,7 @@
 // the settings' manifest (study.json): a folder of another study is refused.
 // A worker's result depends on its agglomerate's index alone (study_plan.hpp), never on the thread that ran it.
 // Sharding for batch arrays: shard k of m runs the indices i = k mod m, each shard into its own folder (or one shared
-// folder), and merge_study (study_merge.hpp) joins them. Under MPI (examples/common/mpi_study.hpp) rank 0 deals
+// folder), and merge_study (study_merge.hpp) joins them. A list of indices narrows a run to chosen agglomerates. Under MPI (examples/common/mpi_study.hpp) rank 0 deals
 // one-index shards on demand instead.
 // Cost: the agglomerates' compressions, spread over the workers; O(count) files.
 #pragma once
@@ -50,6 +50,7 @@ struct study_progress {
 struct run_options {
     std::filesystem::path out = "agglo-study-out";
     std::uint64_t shard = 0, shards = 1;      // this run does the indices i with i mod shards = shard
+    std::vector<std::uint64_t> only;          // and of those only these (ascending); empty: all
     unsigned workers = 0;                     // threads; 0: std::thread::hardware_concurrency()
     double checkpoint_interval_s = 60.0;      // wall time between checkpoints of each running compression; 0: always
     double progress_interval_s = 2.0;         // between calls of on_progress
@@ -87,7 +88,7 @@ inline void claim_folder(const std::filesystem::path& out, const study_settings&
 
     run_summary summary;
     std::vector<std::uint64_t> pending;
-    for (const std::uint64_t i : shard_indices(settings.count, options.shard, options.shards)) {
+    for (const std::uint64_t i : selected_indices(settings.count, options.shard, options.shards, options.only)) {
         ++summary.shard_total;
         if (std::filesystem::exists(agglomerate_path(options.out, i, "json"))) ++summary.finished_before;
         else pending.push_back(i);
