@@ -72,6 +72,7 @@ TEST_CASE("study comparison: chosen agglomerates bound the bias of a whole study
             // The band error is the whole study's, the side with three times the values.
             CHECK(s.band_error() == s.candidate.sem());
             CHECK(s.bias_bound_in_band_errors() == 0.0);
+            CHECK(s.pairs_needed() == 0.0);
         }
 
     // Forces 5 % higher everywhere: the paired difference is 10 N with an SE near 0.05 x 14 N / sqrt(36), while the
@@ -84,6 +85,8 @@ TEST_CASE("study comparison: chosen agglomerates bound the bias of a whole study
             if (s.column == "max_force_before_break_N") {
                 CHECK(s.paired_relative() == Approx(0.05).epsilon(1e-5));
                 CHECK(s.bias_bound_in_band_errors() > 2.0);
+                // The paired SD is 5 % of the scatter: 2 x 0.05 x SD / (SD / sqrt(107)) is about 1.
+                if (s.a_hi - s.a_lo == 1.0) CHECK((s.pairs_needed() >= 1.0 && s.pairs_needed() <= 3.0));
             } else {
                 CHECK(s.bias_bound_in_band_errors() == 0.0);
             }

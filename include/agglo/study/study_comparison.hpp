@@ -17,6 +17,9 @@
 //                 reference of chosen agglomerates (agglo-study --indices) this is the test that can pass, since
 //                 its band means are of a few agglomerates. Pooled rows over all a (force, energy, deformation)
 //                 give the sharpest bound and take no part in the verdict on the report.
+//   pairs needed  (2 SD_paired / band error)^2: how many pairs would bound a bias of zero below one band error; where
+//                 breakage is chaotic, SD_paired is as large as the scatter between agglomerates, and this is about
+//                 four times the whole study's count
 // Rows are matched by index; a pair whose seeds differ is refused (two different studies). Cost: O(rows) per
 // statistic.
 #pragma once
@@ -57,6 +60,12 @@ struct compared_statistic {
         if (paired_difference.count() < 2) return std::numeric_limits<double>::quiet_NaN();
         const double bound = std::abs(paired_difference.mean()) + 2.0 * paired_difference.sem();
         return bound == 0.0 ? 0.0 : bound / band_error();
+    }
+    [[nodiscard]] double pairs_needed() const {
+        if (paired_difference.count() < 2) return std::numeric_limits<double>::quiet_NaN();
+        if (paired_difference.sd() == 0.0) return 0.0;
+        const double ratio = 2.0 * paired_difference.sd() / band_error();
+        return std::ceil(ratio * ratio);
     }
 };
 
@@ -172,14 +181,16 @@ struct statistic_spec {
             bounded += bound < 1.0;
         }
         const double band = s.band_error();
-        rows += fmt::format("| {} | [{:g}, {:g}] | {} | {} | {} | {} |\n", name(s), s.a_lo, s.a_hi,
+        const double needed = s.pairs_needed();
+        rows += fmt::format("| {} | [{:g}, {:g}] | {} | {} | {} | {} | {} |\n", name(s), s.a_lo, s.a_hi,
                             cell(s.paired_difference, true),
                             std::isfinite(relative) ? fmt::format("{:+.1f} %", 100.0 * relative) : "n/a",
                             std::isfinite(band) ? fmt::format("{:.2g} ({})", band,
                                                               std::max(s.reference.count(), s.candidate.count()))
                                                 : "n/a",
                             std::isfinite(bound) ? fmt::format("{:.2f}{}", bound, bound < 1.0 ? "" : " **>= 1**")
-                                                 : "n/a");
+                                                 : "n/a",
+                            std::isfinite(needed) ? fmt::format("{:.0f}", needed) : "n/a");
     };
     for (const auto& s : c.statistics) bias_row(s);
     for (const auto& s : c.pooled) bias_row(s);
@@ -187,9 +198,10 @@ struct statistic_spec {
                       "the band. The bound, (|paired mean| + 2 SE) / band error, is the bias's upper 95 % bound in "
                       "band errors: below 1, the candidate's band mean is within the statistical error even where "
                       "the reference holds only a few chosen agglomerates. {} of {} bounds are below 1. The rows "
-                      "over a in [0, 1] pool the bands.\n\n| statistic | a | paired difference (n) | of the "
-                      "reference mean | band error (n) | bias bound / band error |\n| --- | --- | --- | --- | --- | "
-                      "--- |\n",
+                      "over a in [0, 1] pool the bands. Pairs needed, (2 SD_paired / band error)^2, is how many "
+                      "pairs would bound a bias of zero below 1.\n\n| statistic | a | paired difference (n) | of the "
+                      "reference mean | band error (n) | bias bound / band error | pairs needed |\n| --- | --- | "
+                      "--- | --- | --- | --- | --- |\n",
                       bounded, bounds);
     return md + rows;
 }
