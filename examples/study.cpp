@@ -176,10 +176,7 @@ std::optional<command> parse_command(int argc, char** argv) {
                                                                   : agglo::study::rolling_model::none;
     // --fast's chatter mean is derived from the wall speed and belongs to the constant rolling torque, so it is
     // derived again after the explicit options: another --wall-speed moves it, another --rolling drops it.
-    const auto given = [&](std::string_view option) {
-        return std::any_of(args.begin(), args.begin() + parsed_argc, [&](const char* a) { return a == option; });
-    };
-    if (c.o.fast && !given("--rolling-chatter-step")) {
+    if (c.o.fast && !cli.given("--rolling-chatter-step")) {
         auto& chatter = c.settings.compression.rolling_chatter_step;
         chatter = c.settings.rolling == agglo::study::rolling_model::constant
                       ? agglo::study::paper_rolling_chatter_step(c.settings.compression.wall_speed)
@@ -197,7 +194,7 @@ std::optional<command> parse_command(int argc, char** argv) {
     if (!preset.empty()) {
         std::string changed;
         for (const auto& q : preset) {
-            const bool overridden = given(q.option);
+            const bool overridden = cli.given(q.option);
             if (!c.o.quiet) {
                 if (overridden) fmt::print("{}: {} as given (not the preset's {})\n", preset_name, q.option, q.value);
                 else fmt::print("{}: {} {} ({})\n", preset_name, q.option, q.value, q.reason);

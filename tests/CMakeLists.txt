@@ -29,7 +29,7 @@ set_tests_properties("packaging: find_package" "packaging: add_subdirectory" PRO
 # The example programs, run as a new user would.
 if(AGGLO_BUILD_EXAMPLES)
   function(agglo_example_test name program)
-    cmake_parse_arguments(X "EXPECT_FAIL" "JSON;ERROR_TEXT" "ARGS;FILES;KEYS" ${ARGN})
+    cmake_parse_arguments(X "EXPECT_FAIL" "JSON;ERROR_TEXT;OUTPUT_TEXT" "ARGS;FILES;KEYS" ${ARGN})
     set(out "${CMAKE_CURRENT_BINARY_DIR}/example_out/${name}")
     # Lists travel to the script joined by "|", since a ";" would split the command line.
     string(REPLACE ";" "|" args "${X_ARGS}")
@@ -38,7 +38,7 @@ if(AGGLO_BUILD_EXAMPLES)
     add_test(NAME "example: ${name}"
       COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${program}> "-DARGS=${args}" -DOUT=${out} "-DFILES=${files}"
               -DJSON=${X_JSON} "-DKEYS=${keys}" -DEXPECT_FAIL=${X_EXPECT_FAIL} "-DERROR_TEXT=${X_ERROR_TEXT}"
-              -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
+              "-DOUTPUT_TEXT=${X_OUTPUT_TEXT}" -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
     set_tests_properties("example: ${name}" PROPERTIES TIMEOUT 600)
   endfunction()
 

@@ -2,6 +2,7 @@
 // --help, and clear one-line errors for unknown flags, missing values and values that are not numbers.
 #pragma once
 
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <cstdio>
@@ -83,6 +84,7 @@ public:
             const spec* s = find(arg);
             if (s == nullptr)
                 throw usage_error(fmt::format("unknown option '{}' (see {} --help)", arg, program_));
+            given_.push_back(s->name);
             if (s->flag_target != nullptr) {
                 if (has_inline_value) throw usage_error(fmt::format("{} takes no value", arg));
                 *s->flag_target = true;
@@ -95,6 +97,12 @@ public:
             s->set(arg, value);
         }
         return true;
+    }
+
+    // Whether the command line named this option (in either form, --name VALUE or --name=VALUE), so that a preset
+    // can leave it as given.
+    [[nodiscard]] bool given(std::string_view name) const {
+        return std::find(given_.begin(), given_.end(), name) != given_.end();
     }
 
     void print_help() const {
@@ -142,6 +150,7 @@ private:
 
     std::string program_, description_;
     std::vector<spec> options_;
+    std::vector<std::string> given_;
 };
 
 }  // namespace agglo::cli

@@ -3,6 +3,7 @@
 #   FILES     files that must exist in OUT;  JSON  a file in OUT;  KEYS  keys that JSON must have
 #   (ARGS, FILES and KEYS are lists joined by "|")
 #   EXPECT_FAIL  when true, the program must exit non-zero and print a one-line error naming ERROR_TEXT
+#   OUTPUT_TEXT  text that a successful run must print on stdout
 string(REPLACE "|" ";" ARGS "${ARGS}")
 string(REPLACE "|" ";" FILES "${FILES}")
 string(REPLACE "|" ";" KEYS "${KEYS}")
@@ -20,6 +21,12 @@ if(EXPECT_FAIL)
 endif()
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "${PROGRAM} ${ARGS} failed (${rc}):\n${out}\n${err}")
+endif()
+if(OUTPUT_TEXT)
+  string(FIND "${out}" "${OUTPUT_TEXT}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "${PROGRAM} ${ARGS} did not print '${OUTPUT_TEXT}':\n${out}")
+  endif()
 endif()
 foreach(f IN LISTS FILES)
   if(NOT EXISTS "${OUT}/${f}")
