@@ -95,3 +95,22 @@ TEST_CASE("study comparison: chosen agglomerates bound the bias of a whole study
     CHECK_THAT(md, Catch::Contains("## Paired bias") && Catch::Contains("+5.0 %") && Catch::Contains("**>= 1**") &&
                        Catch::Contains("15 of 19 bounds are below 1"));
 }
+
+TEST_CASE("study comparison: where every agglomerate of the whole study's band breaks, a pair that differs has no bound") {
+    agglo::study::compared_statistic s;
+    s.column = "breakage_detected";
+    for (int k = 0; k < 5; ++k) s.candidate.add(1.0);
+    s.reference.add(1.0);
+    s.reference.add(0.0);
+    s.paired_difference.add(0.0);
+    s.paired_difference.add(1.0);
+    CHECK(s.band_error() == 0.0);
+    CHECK(std::isinf(s.bias_bound_in_band_errors()));
+    CHECK(std::isinf(s.pairs_needed()));
+    agglo::study::compared_statistic agree = s;
+    agree.paired_difference = {};
+    agree.paired_difference.add(0.0);
+    agree.paired_difference.add(0.0);
+    CHECK(agree.bias_bound_in_band_errors() == 0.0);
+    CHECK(agree.pairs_needed() == 0.0);
+}

@@ -55,7 +55,7 @@ struct compared_statistic {
     }
     [[nodiscard]] double paired_relative() const { return paired_difference.mean() / reference.mean(); }
     // NaN with fewer than two pairs; 0 for pairs that agree exactly, even where every value is the same (a band
-    // in which all break has a band error of 0 in its share broken).
+    // in which all break has a band error of 0 in its share broken), and infinite where they differ there.
     [[nodiscard]] double bias_bound_in_band_errors() const {
         if (paired_difference.count() < 2) return std::numeric_limits<double>::quiet_NaN();
         const double bound = std::abs(paired_difference.mean()) + 2.0 * paired_difference.sem();
@@ -176,7 +176,7 @@ struct statistic_spec {
     std::string rows;
     const auto bias_row = [&](const compared_statistic& s) {
         const double bound = s.bias_bound_in_band_errors(), relative = s.paired_relative();
-        if (std::isfinite(bound)) {
+        if (!std::isnan(bound)) {
             ++bounds;
             bounded += bound < 1.0;
         }
@@ -188,9 +188,9 @@ struct statistic_spec {
                             std::isfinite(band) ? fmt::format("{:.2g} ({})", band,
                                                               std::max(s.reference.count(), s.candidate.count()))
                                                 : "n/a",
-                            std::isfinite(bound) ? fmt::format("{:.2f}{}", bound, bound < 1.0 ? "" : " **>= 1**")
+                            !std::isnan(bound) ? fmt::format("{:.2f}{}", bound, bound < 1.0 ? "" : " **>= 1**")
                                                  : "n/a",
-                            std::isfinite(needed) ? fmt::format("{:.0f}", needed) : "n/a");
+                            !std::isnan(needed) ? fmt::format("{:.0f}", needed) : "n/a");
     };
     for (const auto& s : c.statistics) bias_row(s);
     for (const auto& s : c.pooled) bias_row(s);
