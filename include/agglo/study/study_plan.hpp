@@ -74,7 +74,7 @@ inline constexpr std::uint64_t mixing_ratio_stream = 0x6d6978696e672d61ULL;
             throw refuse("\"" + std::string(digits) + "\" is not an index");
         if (value >= count)
             throw refuse("index " + std::to_string(value) + " is not in [0, " + std::to_string(count) +
-                         "), the study's --count");
+                         "), the study's count");
         return value;
     };
     std::vector<std::uint64_t> out;
