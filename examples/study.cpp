@@ -101,7 +101,7 @@ struct command {
     std::vector<std::uint64_t> only;  // --indices, ascending; empty: all
     std::size_t shard_size = 0;      // agglomerates of the shard (and of --indices)
     [[nodiscard]] bool selected(std::uint64_t i) const {
-        return i % o.shards == o.shard && (only.empty() || std::ranges::binary_search(only, i));
+        return agglo::study::is_selected(i, o.shard, o.shards, only);
     }
     [[nodiscard]] std::vector<std::uint64_t> selection() const {
         return agglo::study::selected_indices(settings.count, o.shard, o.shards, only);

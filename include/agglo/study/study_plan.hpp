@@ -51,13 +51,18 @@ inline constexpr std::uint64_t mixing_ratio_stream = 0x6d6978696e672d61ULL;
     return out;
 }
 
+// Whether index i belongs to shard `shard` of `shards` and to `only` (ascending; empty: every index).
+[[nodiscard]] inline bool is_selected(std::uint64_t i, std::uint64_t shard, std::uint64_t shards,
+                                      const std::vector<std::uint64_t>& only) {
+    return i % shards == shard && (only.empty() || std::ranges::binary_search(only, i));
+}
+
 // The indices of shard `shard` of `shards` that are in `only` too (ascending); an empty `only` keeps them all.
 [[nodiscard]] inline std::vector<std::uint64_t> selected_indices(std::uint64_t count, std::uint64_t shard,
                                                                 std::uint64_t shards,
                                                                 const std::vector<std::uint64_t>& only) {
     std::vector<std::uint64_t> out = shard_indices(count, shard, shards);
-    if (only.empty()) return out;
-    std::erase_if(out, [&](std::uint64_t i) { return !std::ranges::binary_search(only, i); });
+    std::erase_if(out, [&](std::uint64_t i) { return !is_selected(i, shard, shards, only); });
     return out;
 }
 
