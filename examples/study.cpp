@@ -6,6 +6,7 @@
 // side (study/study_comparison.hpp).
 #include <agglo/io/atomic_file.hpp>
 #include <agglo/io/csv.hpp>
+#include <agglo/io/json.hpp>
 #include <agglo/study/study_comparison.hpp>
 #include <agglo/study/study_outputs.hpp>
 #include <agglo/study/study_runner.hpp>
@@ -20,6 +21,7 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <variant>
 #include <vector>
 
 #include <fmt/format.h>
@@ -224,12 +226,31 @@ int merge(const command& c) {
     return 2;
 }
 
+// The deformation a study's unbroken runs stopped at: its study.json's, or, for a folder of agglo-compress runs
+// collected without one, agglo-compress's default (said on stdout).
+double max_deformation_of(const fs::path& folder, bool quiet) {
+    const auto manifest = folder / "study.json";
+    if (!fs::exists(manifest)) {
+        const double fallback = agglo::compression_params{}.max_deformation;
+        if (!quiet)
+            fmt::print("{} has no study.json: its unbroken runs are taken to have stopped at {:g} (the default "
+                       "--max-deformation)\n", folder.string(), fallback);
+        return fallback;
+    }
+    const auto fields = agglo::io::parse_flat_json(agglo::io::read_file(manifest));
+    const auto it = fields.find("max_deformation");
+    if (it == fields.end() || !std::holds_alternative<double>(it->second))
+        throw agglo::error(fmt::format("{} has no number max_deformation", manifest.string()));
+    return std::get<double>(it->second);
+}
+
 // --compare: reads both results.csv, writes comparison.md into --out and prints the verdict.
 int compare(const command& c) {
     const fs::path& reference = c.compare_folders[0];
     const fs::path& candidate = c.compare_folders[1];
-    const auto comparison = agglo::study::compare_studies(agglo::io::csv_table::load(reference / "results.csv"),
-                                                          agglo::io::csv_table::load(candidate / "results.csv"));
+    const auto comparison = agglo::study::compare_studies(
+        agglo::io::csv_table::load(reference / "results.csv"), agglo::io::csv_table::load(candidate / "results.csv"),
+        {max_deformation_of(reference, c.o.quiet), max_deformation_of(candidate, c.o.quiet)});
     const std::string md = agglo::study::comparison_report(comparison, reference.string(), candidate.string());
     fs::create_directories(c.o.out);
     agglo::io::write_file_atomically(c.o.out / "comparison.md", md);

@@ -114,3 +114,56 @@ TEST_CASE("study comparison: where every agglomerate of the whole study's band b
     CHECK(agree.bias_bound_in_band_errors() == 0.0);
     CHECK(agree.pairs_needed() == 0.0);
 }
+
+namespace {
+
+// Agglomerate k's deformation at breakage scatters by +-8 % around 0.33; those above the study's last deformation
+// limit do not break there (breakage_detected 0, no deformation), as in a study.
+std::string censored_results(int n, double deformation_factor, double limit) {
+    std::string csv = "index,seed,mixing_ratio,max_force_before_break_N,breakage_energy_J_per_kg,deformation_at_break,"
+                      "breakage_detected,largest_fragment_volume_fraction,second_fragment_volume_fraction,"
+                      "rest_volume_fraction,damage_ratio\n";
+    for (int k = 0; k < n; ++k) {
+        const double d = 0.33 * (1.0 + 0.08 * std::sin(3.0 * k)) * deformation_factor;
+        const bool broken = d < limit;
+        csv += std::to_string(k) + "," + std::to_string(1000 + k) + "," + std::to_string((k + 0.5) / n) + ",200,700," +
+               (broken ? std::to_string(d) : "nan") + "," + (broken ? "1" : "0") + ",0.48,0.34,0.18,0.2\n";
+    }
+    return csv;
+}
+
+}  // namespace
+
+// Deformations 6 % lower: a third of the reference's runs do not break by 0.35, and most of them break in the
+// candidate. The pairs that broke in both give -6 % exactly; over all pairs the median's interval must exclude 0
+// and the sign test must find the bias, with the pairs that break in one only counted on the right side.
+TEST_CASE("study comparison: the deformation at breakage counts the runs that do not break as censored") {
+    const auto reference = agglo::io::csv_table::parse(censored_results(90, 1.0, 0.35));
+    const auto same = agglo::study::compare_studies(reference, reference);
+    REQUIRE(same.deformation.size() == 4);
+    for (const auto& d : same.deformation) {
+        INFO("[" << d.a_lo << ", " << d.a_hi << "]");
+        CHECK(d.broken_in_reference_only + d.broken_in_candidate_only == 0);
+        CHECK(d.consistent_with_zero());
+        CHECK(d.relative.below + d.relative.above == 0);
+    }
+    const auto& whole = same.deformation.back();
+    CHECK(whole.broken_in_neither > 10);
+    CHECK(whole.relative.count == 90);
+
+    const auto earlier = agglo::study::compare_studies(reference, agglo::io::csv_table::parse(censored_results(90, 0.94, 0.35)));
+    const auto& all = earlier.deformation.back();
+    INFO("median [" << all.relative.median_lo << ", " << all.relative.median_hi << "], interval [" << all.relative.ci_lo
+                    << ", " << all.relative.ci_hi << "], " << all.relative.below << " : " << all.relative.above);
+    CHECK(all.broken_in_candidate_only > 10);
+    CHECK(all.broken_in_reference_only == 0);
+    CHECK(all.relative.above == 0);
+    CHECK(all.relative.ci_hi == Approx(-0.06).margin(1e-5));
+    CHECK_FALSE(all.consistent_with_zero());
+    CHECK(all.relative.sign_test_p < 1e-9);
+    const std::string md = agglo::study::comparison_report(earlier, "paper", "fast");
+    CHECK_THAT(md, Catch::Contains("## Deformation at breakage, with the runs that do not break") &&
+                       Catch::Contains("| [0, 1] | 90 |") && Catch::Contains("**no**"));
+
+    CHECK_THROWS_AS(agglo::study::compare_studies(reference, reference, {0.35, 1.2}), agglo::invalid_parameter);
+}

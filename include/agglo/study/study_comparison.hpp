@@ -20,6 +20,10 @@
 //   pairs needed  (2 SD_paired / band error)^2: how many pairs would bound a bias of zero below one band error; where
 //                 breakage is chaotic, SD_paired is as large as the scatter between agglomerates, and this is about
 //                 four times the whole study's count
+// And, per band and over all a, the deformation at breakage with the runs that do not break counted as censored
+// (above the study's last deformation, study.json's max_deformation; stats/censored_paired_median.hpp): the median
+// of candidate / reference - 1 over every pair, its 95 % interval and the sign test. The share that breaks and the
+// deformation at breakage are then one statistic, and no pair is left out for how it came out.
 // Rows are matched by index; a pair whose seeds differ is refused (two different studies). Cost: O(rows) per
 // statistic.
 #pragma once
@@ -28,13 +32,16 @@
 #include <cstddef>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "agglo/core/error.hpp"
+#include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/io/csv.hpp"
+#include "agglo/stats/censored_paired_median.hpp"
 #include "agglo/stats/summary_statistics.hpp"
 
 namespace agglo::study {
@@ -69,9 +76,26 @@ struct compared_statistic {
     }
 };
 
+// The deformation at breakage of one band, the runs that do not break as censored.
+struct censored_deformation {
+    double a_lo = 0.0, a_hi = 1.0;
+    censored_median relative;  // of candidate / reference - 1, over every pair in the band
+    std::size_t broken_in_reference_only = 0, broken_in_candidate_only = 0, broken_in_neither = 0;
+
+    [[nodiscard]] bool consistent_with_zero() const { return relative.ci_lo <= 0.0 && 0.0 <= relative.ci_hi; }
+};
+
+// The last deformation of each study's runs (its max_deformation): a run not broken there breaks above it.
+struct deformation_limits {
+    double reference = compression_params{}.max_deformation;
+    double candidate = compression_params{}.max_deformation;
+};
+
 struct study_comparison {
     std::vector<compared_statistic> statistics;  // the report's
     std::vector<compared_statistic> pooled;      // force, energy and deformation over all a: paired bias only
+    std::vector<censored_deformation> deformation;  // per band of the report, then over all a
+    deformation_limits limits;
     std::size_t paired_rows = 0;  // agglomerates present in both studies
 
     [[nodiscard]] bool all_within_error() const {
@@ -105,6 +129,7 @@ struct statistic_spec {
 }
 
 [[nodiscard]] inline study_comparison compare_studies(const io::csv_table& reference, const io::csv_table& candidate,
+                                                      deformation_limits limits = {},
                                                       const std::vector<statistic_spec>& specs = report_statistics(),
                                                       const std::vector<statistic_spec>& pooled = pooled_statistics()) {
     const auto ref_index = reference.column("index"), cand_index = candidate.column("index");
@@ -113,7 +138,10 @@ struct statistic_spec {
     std::map<double, std::size_t> candidate_row;
     for (std::size_t k = 0; k < cand_index.size(); ++k) candidate_row[cand_index[k]] = k;
     std::vector<std::size_t> partner(ref_index.size(), cand_index.size());
+    for (const double limit : {limits.reference, limits.candidate})
+        if (!(limit > 0.0 && limit < 1.0)) throw invalid_parameter("max_deformation", limit, "(0, 1)");
     study_comparison out;
+    out.limits = limits;
     for (std::size_t k = 0; k < ref_index.size(); ++k) {
         const auto it = candidate_row.find(ref_index[k]);
         if (it == candidate_row.end()) continue;
@@ -140,6 +168,34 @@ struct statistic_spec {
     };
     for (const statistic_spec& spec : specs) out.statistics.push_back(compare_one(spec));
     for (const statistic_spec& spec : pooled) out.pooled.push_back(compare_one(spec));
+
+    const auto ref_broken = reference.column("breakage_detected"), cand_broken = candidate.column("breakage_detected");
+    const auto ref_d = reference.column("deformation_at_break"), cand_d = candidate.column("deformation_at_break");
+    // The interval a run's deformation at breakage lies in; none for a run that failed or left no deformation.
+    const auto seen = [](double broken, double d, double limit) -> std::optional<value_interval> {
+        if (broken == 0.0) return value_interval{limit, std::numeric_limits<double>::infinity()};
+        if (broken == 1.0 && std::isfinite(d) && d > 0.0) return value_interval{d, d};
+        return std::nullopt;
+    };
+    for (const auto& [lo, hi] : {std::pair{0.0, 0.2}, std::pair{0.2, 0.8}, std::pair{0.8, 1.0}, std::pair{0.0, 1.0}}) {
+        censored_deformation band{lo, hi, {}};
+        std::vector<value_interval> differences;
+        for (std::size_t k = 0; k < ref_index.size(); ++k) {
+            if (partner[k] == cand_index.size() || ref_a[k] < lo || ref_a[k] > hi) continue;
+            const std::size_t j = partner[k];
+            const auto r = seen(ref_broken[k], ref_d[k], limits.reference);
+            const auto c = seen(cand_broken[j], cand_d[j], limits.candidate);
+            if (!r || !c) continue;
+            const bool r_broke = r->hi < std::numeric_limits<double>::infinity();
+            const bool c_broke = c->hi < std::numeric_limits<double>::infinity();
+            band.broken_in_reference_only += r_broke && !c_broke;
+            band.broken_in_candidate_only += c_broke && !r_broke;
+            band.broken_in_neither += !r_broke && !c_broke;
+            differences.push_back(relative_difference(*c, *r));
+        }
+        band.relative = median_of_intervals(differences);
+        out.deformation.push_back(band);
+    }
     return out;
 }
 
@@ -203,7 +259,29 @@ struct statistic_spec {
                       "reference mean | band error (n) | bias bound / band error | pairs needed |\n| --- | --- | "
                       "--- | --- | --- | --- | --- |\n",
                       bounded, bounds);
-    return md + rows;
+    md += rows;
+    md += fmt::format("\n## Deformation at breakage, with the runs that do not break\n\nA run that does not break by "
+                      "its study's last deformation (reference {:g}, candidate {:g}) breaks above it, and counts as "
+                      "that interval: no pair is left out, and the share that breaks is part of this statistic. The "
+                      "median of candidate / reference - 1 lies in the range given (one value where no censored pair "
+                      "decides it); the interval covers the median over all agglomerates with at least 95 % "
+                      "confidence (order statistics); the sign test counts the pairs known to differ each way.\n\n"
+                      "| a | pairs | broken in reference only : candidate only : neither | candidate lower : higher | "
+                      "sign test p | median | 95 % interval | consistent with 0 |\n| --- | --- | --- | --- | --- | "
+                      "--- | --- | --- |\n",
+                      c.limits.reference, c.limits.candidate);
+    const auto percent = [](double x) { return std::isfinite(x) ? fmt::format("{:+.1f} %", 100.0 * x) : fmt::format("{}", x); };
+    for (const auto& d : c.deformation) {
+        const auto& m = d.relative;
+        const std::string median = m.count == 0                  ? std::string("n/a")
+                                   : m.median_lo == m.median_hi ? percent(m.median_lo)
+                                                                : percent(m.median_lo) + " to " + percent(m.median_hi);
+        md += fmt::format("| [{:g}, {:g}] | {} | {} : {} : {} | {} : {} | {:.2g} | {} | [{}, {}] | {} |\n", d.a_lo,
+                          d.a_hi, m.count, d.broken_in_reference_only, d.broken_in_candidate_only, d.broken_in_neither,
+                          m.below, m.above, m.sign_test_p, median, percent(m.ci_lo), percent(m.ci_hi),
+                          d.consistent_with_zero() ? "yes" : "**no**");
+    }
+    return md;
 }
 
 }  // namespace agglo::study
