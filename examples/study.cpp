@@ -154,17 +154,7 @@ std::optional<command> parse_command(int argc, char** argv) {
     bind_options(cli, c.settings, c.o);
     if (!cli.parse(parsed_argc, args.data())) return std::nullopt;
     if (c.o.quick && c.o.fast) throw agglo::cli::usage_error("--quick and --fast: choose one preset");
-    std::vector<agglo::study::preset_change> preset;
     const char* preset_name = c.o.quick ? "--quick" : "--fast";
-    if (c.o.quick || c.o.fast) {
-        // The preset first, then the explicit options again, so that they win.
-        const bool quick = c.o.quick;
-        c.settings = {};
-        c.o = {};
-        preset = quick ? agglo::study::apply_quick(c.settings) : agglo::study::apply_fast(c.settings);
-        c.o.choice.rolling = agglo::study::rolling_model_name(c.settings.rolling);
-        (void)cli.parse(parsed_argc, args.data());
-    }
     if (c.merging && !c.compare_folders.empty()) throw agglo::cli::usage_error("--merge and --compare: choose one");
     if (c.merging) {
         if (c.merge_folders.empty()) throw agglo::cli::usage_error("--merge needs at least one folder");
@@ -176,16 +166,12 @@ std::optional<command> parse_command(int argc, char** argv) {
     c.settings.rolling = c.o.choice.rolling == "constant"         ? agglo::study::rolling_model::constant
                          : c.o.choice.rolling == "spring-dashpot" ? agglo::study::rolling_model::spring_dashpot
                                                                   : agglo::study::rolling_model::none;
-    // --fast's chatter mean is derived from the wall speed and belongs to the constant rolling torque, so it is
-    // derived again after the explicit options: another --wall-speed moves it, another --rolling drops it.
-    if (c.o.fast && !cli.given("--rolling-chatter-step")) {
-        auto& chatter = c.settings.compression.rolling_chatter_step;
-        chatter = c.settings.rolling == agglo::study::rolling_model::constant
-                      ? agglo::study::paper_rolling_chatter_step(c.settings.compression.wall_speed)
-                      : 0.0;
-        for (auto& q : preset)
-            if (q.option == "--rolling-chatter-step") q.value = fmt::format("{:.3g}", chatter);
-    }
+    // The preset last, on the settings that hold the explicit options: it leaves those alone, and what it derives
+    // from the wall speed follows the final one.
+    std::vector<agglo::study::preset_change> preset;
+    const auto given = [&cli](std::string_view option) { return cli.given(option); };
+    if (c.o.quick) preset = agglo::study::apply_quick(c.settings, given);
+    if (c.o.fast) preset = agglo::study::apply_fast(c.settings, given);
     // Checked here, before any work, so that under MPI every rank refuses bad input alike.
     c.settings.validate();
     if (!c.o.indices.empty()) c.only = agglo::study::parse_index_list(c.o.indices, c.settings.count);
@@ -196,12 +182,11 @@ std::optional<command> parse_command(int argc, char** argv) {
     if (!preset.empty()) {
         std::string changed;
         for (const auto& q : preset) {
-            const bool overridden = cli.given(q.option);
             if (!c.o.quiet) {
-                if (overridden) fmt::print("{}: {} as given (not the preset's {})\n", preset_name, q.option, q.value);
+                if (q.given) fmt::print("{}: {} as given (not the preset's {})\n", preset_name, q.option, q.value);
                 else fmt::print("{}: {} {} ({})\n", preset_name, q.option, q.value, q.reason);
             }
-            changed += (changed.empty() ? "" : ", ") + q.option + (overridden ? " as given" : " " + q.value);
+            changed += (changed.empty() ? "" : ", ") + q.option + (q.given ? " as given" : " " + q.value);
         }
         std::fflush(stdout);
         c.notes.push_back(std::string(preset_name) + ": " + changed +

@@ -37,11 +37,11 @@ if(AGGLO_BUILD_EXAMPLES)
     ARGS --quiet --compare ${study_out}/study-indices ${study_out}/study-tiny --out ${study_out}/study-compare-chosen
     FILES comparison.md)
   set_tests_properties("example: study-compare-chosen" PROPERTIES DEPENDS "example: study-tiny;example: study-indices")
-  # A preset leaves an option given as --name=VALUE as given.
+  # A preset leaves an option given as --name=VALUE as given, and derives its chatter step from the final wall speed.
   agglo_example_test(study-fast-given agglo-study
     ARGS --fast --count 1 --agglomerate-radius 1.5e-3 --tensile-strength 5e6 --shear-strength 5e6 --wall-speed=0.5
          --rolling-chatter-step=3 --workers 1 --out ${study_out}/study-fast-given
-    OUTPUT_TEXT "--fast: --rolling-chatter-step as given (not the preset's 5)" FILES results.csv)
+    OUTPUT_TEXT "--fast: --rolling-chatter-step as given (not the preset's 2.5)" FILES results.csv)
   agglo_example_test(study-bad-indices agglo-study ARGS --indices 5-2 EXPECT_FAIL ERROR_TEXT indices)
   agglo_example_test(study-indices-of-no-shard agglo-study ARGS --count 4 --indices 1 --shard 0 --shards 2 EXPECT_FAIL
     ERROR_TEXT "no agglomerate of shard")

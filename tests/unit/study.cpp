@@ -345,3 +345,42 @@ TEST_CASE("study: the --fast preset changes the wall speed, the step, the rollin
     CHECK(changes[2].value == "5");
     CHECK(settings_manifest(fast) != settings_manifest(paper));  // no resume or merge across the two
 }
+
+TEST_CASE("study: a preset leaves the options a user named, and derives the rest from the final wall speed") {
+    study_settings slower;
+    slower.compression.wall_speed = 0.1;
+    slower.compression.output_interval = 1e-3;
+    const auto changes = apply_fast(slower, [](std::string_view option) {
+        return option == "--wall-speed" || option == "--output-interval";
+    });
+    CHECK(slower.compression.wall_speed == 0.1);
+    CHECK(slower.compression.output_interval == 1e-3);
+    CHECK(slower.compression.dt_fraction == fast_dt_fraction);
+    CHECK(slower.compression.rolling_chatter_step == Approx(paper_rolling_chatter_step(0.1)).epsilon(1e-12));
+    REQUIRE(changes.size() == 5);
+    CHECK(changes[0].given);
+    CHECK(changes[0].value == "1");  // what --fast would have chosen, for "as given (not the preset's 1)"
+    CHECK_FALSE(changes[1].given);
+    CHECK(changes[2].value == "0.5");
+    CHECK(changes[3].given);
+
+    study_settings sampled;  // the sampling follows a named wall speed when it is not named itself
+    sampled.compression.wall_speed = 0.25;
+    (void)apply_fast(sampled, [](std::string_view option) { return option == "--wall-speed"; });
+    CHECK(sampled.compression.output_interval * 0.25 ==
+          Approx(study_settings{}.compression.output_interval * study_settings{}.compression.wall_speed).epsilon(1e-12));
+
+    study_settings no_rolling;
+    no_rolling.rolling = rolling_model::none;
+    const auto none = apply_fast(no_rolling);
+    CHECK(no_rolling.compression.rolling_chatter_step == 0.0);
+    CHECK(none[2].value == "0");
+
+    study_settings quick;
+    quick.count = 3;
+    const auto q = apply_quick(quick, [](std::string_view option) { return option == "--count"; });
+    CHECK(quick.count == 3);
+    CHECK(q[0].given);
+    CHECK(quick.compression.wall_speed == quick_wall_speed);
+    CHECK(quick.compression.output_interval == Approx(paper_output_interval(quick_wall_speed)).epsilon(1e-12));
+}

@@ -2,12 +2,15 @@
 // (paper Table 2), the compression (Tables 1 and 3, section 2.2) and the contact law; and their manifest, the text
 // that every output folder and checkpoint carries so that a resume or a merge cannot mix two different studies.
 // apply_quick() is the preset that finishes a few agglomerates in minutes on a small machine, apply_fast() the one
-// that runs the paper's whole study, with a faster wall, in about an hour on two cores (docs/benchmarks.md).
+// that runs the paper's whole study, with a faster wall, in about an hour on two cores (docs/benchmarks.md); both
+// leave the options a user named as they are.
 // Cost: O(1).
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <fmt/format.h>
@@ -103,29 +106,58 @@ struct study_settings {
     return j.str() + "\n";
 }
 
-// What a preset (--quick, --fast) changes, and to what, so that the program can say so.
+// What a preset (--quick, --fast) changes, and to what, so that the program can say so. `given` is true where the
+// user named the option: the preset then leaves the setting as it is and reports the value it would have chosen.
 struct preset_change {
     std::string option, value, reason;
+    bool given = false;
 };
+
+// Which options the user named; a preset changes only the others.
+using option_given = std::function<bool(std::string_view option)>;
+
+namespace detail {
+
+// Sets `setting` to `value` unless the user named `option`, and records the change either way.
+template <class T>
+void preset_one(std::vector<preset_change>& changes, const option_given& given, std::string option, T& setting,
+                T value, std::string shown, std::string reason) {
+    const bool named = given && given(option);
+    if (!named) setting = value;
+    changes.push_back({std::move(option), std::move(shown), std::move(reason), named});
+}
+
+}  // namespace detail
+
+// The force samples per metre of wall travel of the paper's 0.4 ms at 0.02 m/s, at another wall speed (m/s).
+[[nodiscard]] inline double paper_output_interval(double wall_speed) {
+    const compression_params paper;
+    return paper.output_interval * paper.wall_speed / wall_speed;
+}
 
 // A study that finishes in minutes on two cores: few and smaller agglomerates (r = 3 mm: about 950 particles at
 // a = 0 instead of 2300), a wall 25 times faster, a time step of 0.2 Rayleigh times, and the run stopped shortly
 // after the primary breakage. The paper's materials, bonds and breakage criterion are kept. (At r = 2 mm and
 // 0.3 Rayleigh times it takes 15 s, but only 3 of 8 agglomerates break by 35 % and the energy balance is off by
-// up to 30 %.)
-[[nodiscard]] inline std::vector<preset_change> apply_quick(study_settings& s) {
-    s.count = 8;
-    s.microstructure.agglomerate_radius = 3e-3;
-    s.compression.wall_speed = 0.5;
-    s.compression.dt_fraction = 0.2;
-    s.compression.output_interval = 2e-5;
-    s.compression.stop_after_break = true;
-    return {{"--count", "8", "a few agglomerates"},
-            {"--agglomerate-radius", "0.003", "about 2.4x fewer particles than the paper's 4 mm"},
-            {"--wall-speed", "0.5", "25x the paper's 0.02 m/s: 25x fewer steps"},
-            {"--dt-fraction", "0.2", "2x the paper's 0.1 Rayleigh times"},
-            {"--output-interval", "2e-05", "about as many force samples per mm as the paper at its speed"},
-            {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
+// up to 30 %.) Applied to settings that already hold the user's options; the sampling follows the final wall speed.
+inline constexpr double quick_wall_speed = 0.5;  // m/s
+
+[[nodiscard]] inline std::vector<preset_change> apply_quick(study_settings& s, const option_given& given = {}) {
+    std::vector<preset_change> c;
+    auto& comp = s.compression;
+    detail::preset_one(c, given, "--count", s.count, std::uint64_t{8}, "8", "a few agglomerates");
+    detail::preset_one(c, given, "--agglomerate-radius", s.microstructure.agglomerate_radius, 3e-3, "0.003",
+                       "about 2.4x fewer particles than the paper's 4 mm");
+    detail::preset_one(c, given, "--wall-speed", comp.wall_speed, quick_wall_speed, fmt::format("{}", quick_wall_speed),
+                       fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps",
+                                   quick_wall_speed / compression_params{}.wall_speed));
+    detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, 0.2, "0.2", "2x the paper's 0.1 Rayleigh times");
+    const double interval = paper_output_interval(comp.wall_speed);
+    detail::preset_one(c, given, "--output-interval", comp.output_interval, interval, fmt::format("{:.3g}", interval),
+                       "the paper's force samples per mm of displacement at this wall speed");
+    detail::preset_one(c, given, "--stop-after-break", comp.stop_after_break, true, "on",
+                       "stop --stop-margin after the primary breakage instead of at 35 %");
+    return c;
 }
 
 // The paper's study, agglomerates, materials and contact law at 150 times fewer steps: the wall 50 times faster, the
@@ -147,24 +179,32 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
     return paper.dt_fraction * wall_speed / paper.wall_speed;
 }
 
-[[nodiscard]] inline std::vector<preset_change> apply_fast(study_settings& s) {
-    const double speed_up = fast_wall_speed / s.compression.wall_speed;
-    const double step_up = fast_dt_fraction / s.compression.dt_fraction;
-    s.compression.rolling_chatter_step = paper_rolling_chatter_step(fast_wall_speed);
-    s.compression.output_interval /= speed_up;
-    s.compression.wall_speed = fast_wall_speed;
-    s.compression.dt_fraction = fast_dt_fraction;
-    s.compression.stop_after_break = true;
-    return {{"--wall-speed", fmt::format("{}", fast_wall_speed),
-             fmt::format("{:.3g}x the paper's 0.02 m/s: {:.3g}x fewer steps", speed_up, speed_up)},
-            {"--dt-fraction", fmt::format("{}", fast_dt_fraction),
-             fmt::format("{:.3g}x the paper's step: {:.3g}x fewer steps", step_up, step_up)},
-            {"--rolling-chatter-step", fmt::format("{:.3g}", s.compression.rolling_chatter_step),
-             "the rolling torque as it averages at the paper's step and wall speed (it chatters into I w / dt), "
-             "which the faster wall would otherwise multiply; follows an explicit --wall-speed"},
-            {"--output-interval", fmt::format("{}", s.compression.output_interval),
-             "the paper's force samples per mm of displacement"},
-            {"--stop-after-break", "on", "stop --stop-margin after the primary breakage instead of at 35 %"}};
+// Applied to settings that already hold the user's options (s.rolling included). What derives from the wall speed,
+// the chatter step and the sampling, follows the final one, so that --fast --wall-speed V is the same preset at V.
+[[nodiscard]] inline std::vector<preset_change> apply_fast(study_settings& s, const option_given& given = {}) {
+    std::vector<preset_change> c;
+    auto& comp = s.compression;
+    const compression_params paper;
+    detail::preset_one(c, given, "--wall-speed", comp.wall_speed, fast_wall_speed, fmt::format("{}", fast_wall_speed),
+                       fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps", fast_wall_speed / paper.wall_speed));
+    detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, fast_dt_fraction,
+                       fmt::format("{}", fast_dt_fraction),
+                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps", fast_dt_fraction / paper.dt_fraction));
+    // The chatter's mean belongs to the constant rolling torque; another --rolling has none to emulate.
+    const double chatter =
+        s.rolling == rolling_model::constant ? paper_rolling_chatter_step(comp.wall_speed) : 0.0;
+    detail::preset_one(c, given, "--rolling-chatter-step", comp.rolling_chatter_step, chatter,
+                       fmt::format("{:.3g}", chatter),
+                       s.rolling == rolling_model::constant
+                           ? "the rolling torque as it averages at the paper's step and wall speed (it chatters into "
+                             "I w / dt), which the faster wall would otherwise multiply"
+                           : "none: the chatter is the constant rolling torque's, not this --rolling's");
+    const double interval = paper_output_interval(comp.wall_speed);
+    detail::preset_one(c, given, "--output-interval", comp.output_interval, interval, fmt::format("{:.3g}", interval),
+                       "the paper's force samples per mm of displacement at this wall speed");
+    detail::preset_one(c, given, "--stop-after-break", comp.stop_after_break, true, "on",
+                       "stop --stop-margin after the primary breakage instead of at 35 %");
+    return c;
 }
 
 }  // namespace agglo::study
