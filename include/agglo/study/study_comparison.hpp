@@ -22,8 +22,9 @@
 //                 four times the whole study's count
 // And, per band and over all a, the deformation at breakage with the runs that do not break counted as censored
 // (above the study's last deformation, study.json's max_deformation; stats/censored_paired_median.hpp): the median
-// of candidate / reference - 1 over every pair, its 95 % interval and the sign test. The share that breaks and the
-// deformation at breakage are then one statistic, and no pair is left out for how it came out.
+// of candidate / reference - 1 over every pair that breaks in either study, its 95 % interval and the sign test. The
+// share that breaks and the deformation at breakage are then one statistic, and no pair is left out for how it
+// came out in one of the two.
 // Rows are matched by index; a pair whose seeds differ is refused (two different studies). Cost: O(rows) per
 // statistic.
 #pragma once
@@ -79,7 +80,7 @@ struct compared_statistic {
 // The deformation at breakage of one band, the runs that do not break as censored.
 struct censored_deformation {
     double a_lo = 0.0, a_hi = 1.0;
-    censored_median relative;  // of candidate / reference - 1, over every pair in the band
+    censored_median relative;  // of candidate / reference - 1, over the band's pairs that break in either study
     std::size_t broken_in_reference_only = 0, broken_in_candidate_only = 0, broken_in_neither = 0;
 
     [[nodiscard]] bool consistent_with_zero() const { return relative.ci_lo <= 0.0 && 0.0 <= relative.ci_hi; }
@@ -190,7 +191,12 @@ struct statistic_spec {
             const bool c_broke = c->hi < std::numeric_limits<double>::infinity();
             band.broken_in_reference_only += r_broke && !c_broke;
             band.broken_in_candidate_only += c_broke && !r_broke;
-            band.broken_in_neither += !r_broke && !c_broke;
+            // Neither breaking by F says nothing of which breaks first; like the sign test, the interval leaves
+            // such pairs out, so that it estimates the median over the agglomerates that break in either.
+            if (!r_broke && !c_broke) {
+                ++band.broken_in_neither;
+                continue;
+            }
             differences.push_back(relative_difference(*c, *r));
         }
         band.relative = median_of_intervals(differences);
@@ -262,9 +268,10 @@ struct statistic_spec {
     md += rows;
     md += fmt::format("\n## Deformation at breakage, with the runs that do not break\n\nA run that does not break by "
                       "its study's last deformation (reference {:g}, candidate {:g}) breaks above it, and counts as "
-                      "that interval: no pair is left out, and the share that breaks is part of this statistic. The "
-                      "median of candidate / reference - 1 lies in the range given (one value where no censored pair "
-                      "decides it); the interval covers the median over all agglomerates with at least 95 % "
+                      "that interval: the share that breaks is part of this statistic. Pairs in which neither breaks "
+                      "are left out, as they say nothing of which breaks first. The median of candidate / reference "
+                      "- 1 lies in the range given (one value where no censored pair decides it); the interval "
+                      "covers the median over the agglomerates that break in either study with at least 95 % "
                       "confidence (order statistics); the sign test counts the pairs known to differ each way.\n\n"
                       "| a | pairs | broken in reference only : candidate only : neither | candidate lower : higher | "
                       "sign test p | median | 95 % interval | consistent with 0 |\n| --- | --- | --- | --- | --- | "
