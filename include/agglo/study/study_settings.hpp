@@ -135,6 +135,19 @@ void preset_one(std::vector<preset_change>& changes, const option_given& given, 
     return paper.output_interval * paper.wall_speed / wall_speed;
 }
 
+namespace detail {
+
+// Both presets: the paper's force samples per mm at the final wall speed, and the run stopped after its breakage.
+inline void preset_sampling_and_stop(std::vector<preset_change>& c, const option_given& given, compression_params& comp) {
+    const double interval = paper_output_interval(comp.wall_speed);
+    preset_one(c, given, "--output-interval", comp.output_interval, interval, fmt::format("{:.3g}", interval),
+               "the paper's force samples per mm of displacement at this wall speed");
+    preset_one(c, given, "--stop-after-break", comp.stop_after_break, true, "on",
+               "stop --stop-margin after the primary breakage instead of at 35 %");
+}
+
+}  // namespace detail
+
 // A study that finishes in minutes on two cores: few and smaller agglomerates (r = 3 mm: about 950 particles at
 // a = 0 instead of 2300), a wall 25 times faster, a time step of 0.2 Rayleigh times, and the run stopped shortly
 // after the primary breakage. The paper's materials, bonds and breakage criterion are kept. (At r = 2 mm and
@@ -152,11 +165,7 @@ inline constexpr double quick_wall_speed = 0.5;  // m/s
                        fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps",
                                    quick_wall_speed / compression_params{}.wall_speed));
     detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, 0.2, "0.2", "2x the paper's 0.1 Rayleigh times");
-    const double interval = paper_output_interval(comp.wall_speed);
-    detail::preset_one(c, given, "--output-interval", comp.output_interval, interval, fmt::format("{:.3g}", interval),
-                       "the paper's force samples per mm of displacement at this wall speed");
-    detail::preset_one(c, given, "--stop-after-break", comp.stop_after_break, true, "on",
-                       "stop --stop-margin after the primary breakage instead of at 35 %");
+    detail::preset_sampling_and_stop(c, given, comp);
     return c;
 }
 
@@ -199,11 +208,7 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
                            ? "the rolling torque as it averages at the paper's step and wall speed (it chatters into "
                              "I w / dt), which the faster wall would otherwise multiply"
                            : "none: the chatter is the constant rolling torque's, not this --rolling's");
-    const double interval = paper_output_interval(comp.wall_speed);
-    detail::preset_one(c, given, "--output-interval", comp.output_interval, interval, fmt::format("{:.3g}", interval),
-                       "the paper's force samples per mm of displacement at this wall speed");
-    detail::preset_one(c, given, "--stop-after-break", comp.stop_after_break, true, "on",
-                       "stop --stop-margin after the primary breakage instead of at 35 %");
+    detail::preset_sampling_and_stop(c, given, comp);
     return c;
 }
 
