@@ -245,6 +245,15 @@ int compare(const command& c) {
         fmt::print("{} of {} statistics within the reference's statistical error ({} agglomerates in both); wrote {}\n",
                    within, comparison.statistics.size(), comparison.paired_rows,
                    (c.o.out / "comparison.md").string());
+        const auto& all = comparison.deformation.back();
+        if (all.relative.count == 0)
+            fmt::print("deformation at breakage: no pair breaks in either study by its last deformation\n");
+        else
+            fmt::print("deformation at breakage, the runs that do not break counted: candidate lower : higher in {} : {} "
+                       "(sign test p = {:.2g}), median {:+.1f} to {:+.1f} %, 95 % interval [{:+.1f}, {:+.1f}] %\n",
+                       all.relative.below, all.relative.above, all.relative.sign_test_p,
+                       100.0 * all.relative.median_lo, 100.0 * all.relative.median_hi, 100.0 * all.relative.ci_lo,
+                       100.0 * all.relative.ci_hi);
     }
     return 0;
 }

@@ -34,8 +34,8 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(study-indices agglo-study ARGS ${study_tiny} --indices 1,3 --out ${study_out}/study-indices
     FILES results.csv agglomerates/agglomerate_000001.json agglomerates/agglomerate_000003.json)
   agglo_example_test(study-compare-chosen agglo-study
-    ARGS --quiet --compare ${study_out}/study-indices ${study_out}/study-tiny --out ${study_out}/study-compare-chosen
-    FILES comparison.md)
+    ARGS --compare ${study_out}/study-indices ${study_out}/study-tiny --out ${study_out}/study-compare-chosen
+    OUTPUT_TEXT "deformation at breakage" FILES comparison.md)
   set_tests_properties("example: study-compare-chosen" PROPERTIES DEPENDS "example: study-tiny;example: study-indices")
   # A preset leaves an option given as --name=VALUE as given, and derives its chatter step from the final wall speed.
   agglo_example_test(study-fast-given agglo-study

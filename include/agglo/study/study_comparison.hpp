@@ -286,7 +286,7 @@ struct statistic_spec {
         md += fmt::format("| [{:g}, {:g}] | {} | {} : {} : {} | {} : {} | {:.2g} | {} | [{}, {}] | {} |\n", d.a_lo,
                           d.a_hi, m.count, d.broken_in_reference_only, d.broken_in_candidate_only, d.broken_in_neither,
                           m.below, m.above, m.sign_test_p, median, percent(m.ci_lo), percent(m.ci_hi),
-                          d.consistent_with_zero() ? "yes" : "**no**");
+                          m.count == 0 ? "n/a" : d.consistent_with_zero() ? "yes" : "**no**");
     }
     return md;
 }
