@@ -233,9 +233,22 @@ double max_deformation_of(const fs::path& folder, bool quiet) {
 int compare(const command& c) {
     const fs::path& reference = c.compare_folders[0];
     const fs::path& candidate = c.compare_folders[1];
-    const auto comparison = agglo::study::compare_studies(
-        agglo::io::csv_table::load(reference / "results.csv"), agglo::io::csv_table::load(candidate / "results.csv"),
+    const auto reference_table = agglo::io::csv_table::load(reference / "results.csv");
+    const auto candidate_table = agglo::io::csv_table::load(candidate / "results.csv");
+    auto comparison = agglo::study::compare_studies(
+        reference_table, candidate_table,
         {max_deformation_of(reference, c.o.quiet), max_deformation_of(candidate, c.o.quiet)});
+    // The curves, where both are studies of agglo-study (a folder of collected runs may have none).
+    const auto curves_of = [](const fs::path& dir) -> agglo::study::curve_source {
+        return [dir](std::uint64_t index, double a) -> std::optional<agglo::study::study_curve> {
+            const auto path = agglo::study::agglomerate_path(dir, index, "curve.csv");
+            if (!fs::exists(path)) return std::nullopt;
+            return agglo::study::load_curve(path, index, a);
+        };
+    };
+    if (reference_table.has("initial_height_m"))
+        comparison.curves = agglo::study::compare_curves(reference_table, candidate_table, curves_of(reference),
+                                                         curves_of(candidate));
     const std::string md = agglo::study::comparison_report(comparison, reference.string(), candidate.string());
     fs::create_directories(c.o.out);
     agglo::io::write_file_atomically(c.o.out / "comparison.md", md);

@@ -171,3 +171,45 @@ TEST_CASE("study comparison: the deformation at breakage counts the runs that do
 
     CHECK_THROWS_AS(agglo::study::compare_studies(reference, reference, {0.35, 1.2}), agglo::invalid_parameter);
 }
+
+// Curves F = k x (reference) and 1.05 k x + a wiggle that both share (candidate): +5 % at every deformation and
+// every band; a candidate curve that stops at 12 % counts at 10 % only, and a missing curve nowhere.
+TEST_CASE("study comparison: the force at fixed deformations is paired on the curves") {
+    const auto table = agglo::io::csv_table::parse(
+        "index,seed,mixing_ratio,initial_height_m\n0,1000,0.1,0.008\n1,1001,0.5,0.008\n2,1002,0.9,0.008\n"
+        "3,1003,0.95,0.008\n");
+    const auto curve = [](std::uint64_t i, double a, double factor, double last) {
+        agglo::study::study_curve c{i, a, {}, {}};
+        for (double x = 0.0; x <= last * 0.008 + 1e-12; x += 8e-6) {
+            c.displacement_m.push_back(x);
+            c.force_N.push_back(factor * (2e4 * x + std::sin(1e4 * x)));
+        }
+        return c;
+    };
+    const agglo::study::curve_source reference = [&](std::uint64_t i, double a) {
+        return std::optional<agglo::study::study_curve>(curve(i, a, 1.0, 0.35));
+    };
+    const agglo::study::curve_source candidate = [&](std::uint64_t i, double a) -> std::optional<agglo::study::study_curve> {
+        if (i == 3) return std::nullopt;
+        return curve(i, a, 1.05, i == 2 ? 0.12 : 0.35);
+    };
+    const auto rows = agglo::study::compare_curves(table, table, reference, candidate);
+    REQUIRE(rows.size() == 12);
+    for (const auto& r : rows) {
+        INFO("[" << r.a_lo << ", " << r.a_hi << "] at " << r.deformation);
+        const bool high_a = r.a_lo == 0.8;
+        const std::size_t expected = r.a_hi - r.a_lo == 1.0 ? (r.deformation == 0.10 ? 3 : 2)
+                                     : high_a             ? (r.deformation == 0.10 ? 1 : 0)
+                                                          : 1;
+        CHECK(r.relative.count() == expected);
+        if (expected > 0) CHECK(r.relative.mean() == Approx(0.05).epsilon(1e-9));
+    }
+    agglo::study::study_curve c = curve(0, 0.1, 1.0, 0.2);
+    CHECK(agglo::study::force_at_deformation(c, 0.1, 0.008) == Approx(2e4 * 8e-4 + std::sin(8.0)).epsilon(1e-4));
+    CHECK(std::isnan(agglo::study::force_at_deformation(c, 0.3, 0.008)));
+    auto comparison = agglo::study::compare_studies(agglo::io::csv_table::parse(censored_results(10, 1.0, 0.35)),
+                                                    agglo::io::csv_table::parse(censored_results(10, 1.0, 0.35)));
+    comparison.curves = rows;
+    CHECK_THAT(agglo::study::comparison_report(comparison, "paper", "fast"),
+               Catch::Contains("## Force before breakage at fixed deformations") && Catch::Contains("+5.00 +- 0.00 %"));
+}

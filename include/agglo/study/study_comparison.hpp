@@ -25,11 +25,16 @@
 // of candidate / reference - 1 over every pair that breaks in either study, its 95 % interval and the sign test. The
 // share that breaks and the deformation at breakage are then one statistic, and no pair is left out for how it
 // came out in one of the two.
+// And, where both studies have their curves (compare_curves), the paired force at 10, 15 and 20 % deformation: the
+// load path before breakage, which is hardly chaotic and so shows a bias of the law or its integration sharply.
 // Rows are matched by index; a pair whose seeds differ is refused (two different studies). Cost: O(rows) per
 // statistic.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstddef>
 #include <limits>
 #include <map>
@@ -44,6 +49,7 @@
 #include "agglo/io/csv.hpp"
 #include "agglo/stats/censored_paired_median.hpp"
 #include "agglo/stats/summary_statistics.hpp"
+#include "agglo/study/study_record.hpp"
 
 namespace agglo::study {
 
@@ -86,6 +92,12 @@ struct censored_deformation {
     [[nodiscard]] bool consistent_with_zero() const { return relative.ci_lo <= 0.0 && 0.0 <= relative.ci_hi; }
 };
 
+// The force at one deformation before breakage, paired over one band: candidate / reference - 1.
+struct curve_point_comparison {
+    double a_lo = 0.0, a_hi = 1.0, deformation = 0.0;
+    summary_statistics relative;
+};
+
 // The last deformation of each study's runs (its max_deformation): a run not broken there breaks above it.
 struct deformation_limits {
     double reference = compression_params{}.max_deformation;
@@ -96,6 +108,7 @@ struct study_comparison {
     std::vector<compared_statistic> statistics;  // the report's
     std::vector<compared_statistic> pooled;      // force, energy and deformation over all a: paired bias only
     std::vector<censored_deformation> deformation;  // per band of the report, then over all a
+    std::vector<curve_point_comparison> curves;     // compare_curves(), where both studies have their curves
     deformation_limits limits;
     std::size_t paired_rows = 0;  // agglomerates present in both studies
 
@@ -129,20 +142,16 @@ struct statistic_spec {
             {"deformation_at_break", 0.0, 1.0}};
 }
 
-[[nodiscard]] inline study_comparison compare_studies(const io::csv_table& reference, const io::csv_table& candidate,
-                                                      deformation_limits limits = {},
-                                                      const std::vector<statistic_spec>& specs = report_statistics(),
-                                                      const std::vector<statistic_spec>& pooled = pooled_statistics()) {
+namespace detail {
+
+// For each reference row, the candidate row of the same agglomerate (the candidate's row count where there is none).
+// Refuses two different studies: the same index with another seed.
+[[nodiscard]] inline std::vector<std::size_t> partners(const io::csv_table& reference, const io::csv_table& candidate) {
     const auto ref_index = reference.column("index"), cand_index = candidate.column("index");
     const auto ref_seed = reference.column("seed"), cand_seed = candidate.column("seed");
-    const auto ref_a = reference.column("mixing_ratio"), cand_a = candidate.column("mixing_ratio");
     std::map<double, std::size_t> candidate_row;
     for (std::size_t k = 0; k < cand_index.size(); ++k) candidate_row[cand_index[k]] = k;
     std::vector<std::size_t> partner(ref_index.size(), cand_index.size());
-    for (const double limit : {limits.reference, limits.candidate})
-        if (!(limit > 0.0 && limit < 1.0)) throw invalid_parameter("max_deformation", limit, "(0, 1)");
-    study_comparison out;
-    out.limits = limits;
     for (std::size_t k = 0; k < ref_index.size(); ++k) {
         const auto it = candidate_row.find(ref_index[k]);
         if (it == candidate_row.end()) continue;
@@ -151,8 +160,27 @@ struct statistic_spec {
                                     "study (use the same --seed)",
                                     ref_index[k], ref_seed[k], cand_seed[it->second]));
         partner[k] = it->second;
-        ++out.paired_rows;
     }
+    return partner;
+}
+
+// The bands of the report, then all a.
+inline constexpr std::array<std::array<double, 2>, 4> comparison_bands = {{{0.0, 0.2}, {0.2, 0.8}, {0.8, 1.0}, {0.0, 1.0}}};
+
+}  // namespace detail
+
+[[nodiscard]] inline study_comparison compare_studies(const io::csv_table& reference, const io::csv_table& candidate,
+                                                      deformation_limits limits = {},
+                                                      const std::vector<statistic_spec>& specs = report_statistics(),
+                                                      const std::vector<statistic_spec>& pooled = pooled_statistics()) {
+    const auto ref_index = reference.column("index"), cand_index = candidate.column("index");
+    const auto ref_a = reference.column("mixing_ratio"), cand_a = candidate.column("mixing_ratio");
+    for (const double limit : {limits.reference, limits.candidate})
+        if (!(limit > 0.0 && limit < 1.0)) throw invalid_parameter("max_deformation", limit, "(0, 1)");
+    study_comparison out;
+    out.limits = limits;
+    const std::vector<std::size_t> partner = detail::partners(reference, candidate);
+    for (const std::size_t p : partner) out.paired_rows += p < cand_index.size();
     const auto compare_one = [&](const statistic_spec& spec) {
         const auto ref_y = reference.column(spec.column), cand_y = candidate.column(spec.column);
         compared_statistic s{spec.column, spec.a_lo, spec.a_hi, {}, {}, {}};
@@ -178,7 +206,7 @@ struct statistic_spec {
         if (broken == 1.0 && std::isfinite(d) && d > 0.0) return value_interval{d, d};
         return std::nullopt;
     };
-    for (const auto& [lo, hi] : {std::pair{0.0, 0.2}, std::pair{0.2, 0.8}, std::pair{0.8, 1.0}, std::pair{0.0, 1.0}}) {
+    for (const auto& [lo, hi] : detail::comparison_bands) {
         censored_deformation band{lo, hi, {}};
         std::vector<value_interval> differences;
         for (std::size_t k = 0; k < ref_index.size(); ++k) {
@@ -201,6 +229,51 @@ struct statistic_spec {
         }
         band.relative = median_of_intervals(differences);
         out.deformation.push_back(band);
+    }
+    return out;
+}
+
+// The force at a fixed deformation (displacement / initial height), interpolated linearly between samples; NaN
+// where the curve does not reach it.
+[[nodiscard]] inline double force_at_deformation(const study_curve& c, double deformation, double initial_height) {
+    const double x = deformation * initial_height;
+    const auto& d = c.displacement_m;
+    const auto it = std::lower_bound(d.begin(), d.end(), x);
+    if (it == d.end()) return std::numeric_limits<double>::quiet_NaN();
+    const std::size_t k = static_cast<std::size_t>(it - d.begin());
+    if (k == 0) return c.force_N[0];
+    const double t = (x - d[k - 1]) / (d[k] - d[k - 1]);
+    return c.force_N[k - 1] + t * (c.force_N[k] - c.force_N[k - 1]);
+}
+
+// Paired force at the deformations of curve_deformations, per band and over all a: the load path before breakage.
+// Unlike the breakage measures it is hardly chaotic (at the paper's settings a run and its twin agree to 0.1 % at
+// 10 % and 1 % at 15 %; docs/accuracy.md), so a few dozen pairs resolve a bias of a per cent or two in the law or
+// its integration. Pairs without both curves, or whose reference force there is not positive, are left out.
+inline constexpr std::array<double, 3> curve_deformations = {0.10, 0.15, 0.20};
+
+[[nodiscard]] inline std::vector<curve_point_comparison> compare_curves(const io::csv_table& reference,
+                                                                        const io::csv_table& candidate,
+                                                                        const curve_source& reference_curves,
+                                                                        const curve_source& candidate_curves) {
+    const std::vector<std::size_t> partner = detail::partners(reference, candidate);
+    const auto index = reference.column("index"), a = reference.column("mixing_ratio");
+    const auto height = reference.column("initial_height_m");
+    std::vector<curve_point_comparison> out;
+    for (const auto& [lo, hi] : detail::comparison_bands)
+        for (const double e : curve_deformations) out.push_back({lo, hi, e, {}});
+    for (std::size_t k = 0; k < index.size(); ++k) {
+        if (partner[k] == candidate.rows() || !(height[k] > 0.0)) continue;
+        const auto i = static_cast<std::uint64_t>(index[k]);
+        const auto r = reference_curves(i, a[k]);
+        const auto c = r ? candidate_curves(i, a[k]) : std::nullopt;
+        if (!r || !c) continue;
+        for (auto& row : out) {
+            if (a[k] < row.a_lo || a[k] > row.a_hi) continue;
+            const double fr = force_at_deformation(*r, row.deformation, height[k]);
+            const double fc = force_at_deformation(*c, row.deformation, height[k]);
+            if (fr > 0.0 && std::isfinite(fc)) row.relative.add(fc / fr - 1.0);
+        }
     }
     return out;
 }
@@ -287,6 +360,18 @@ struct statistic_spec {
                           d.a_hi, m.count, d.broken_in_reference_only, d.broken_in_candidate_only, d.broken_in_neither,
                           m.below, m.above, m.sign_test_p, median, percent(m.ci_lo), percent(m.ci_hi),
                           m.count == 0 ? "n/a" : d.consistent_with_zero() ? "yes" : "**no**");
+    }
+    if (!c.curves.empty()) {
+        md += "\n## Force before breakage at fixed deformations\n\nThe force at a deformation (displacement / initial "
+              "height), candidate / reference - 1 on the same agglomerates, mean +- SE. Unlike the breakage measures "
+              "this is hardly chaotic (a paper-setting run and its twin agree to 0.1 % at 10 % and 1 % at 15 %), so "
+              "it shows a bias in the load path that the pairs above cannot resolve.\n\n| a | deformation | pairs | "
+              "force difference |\n| --- | --- | --- | --- |\n";
+        for (const auto& p : c.curves)
+            md += fmt::format("| [{:g}, {:g}] | {:g} | {} | {} |\n", p.a_lo, p.a_hi, p.deformation, p.relative.count(),
+                              p.relative.count() < 2 ? std::string("n/a")
+                                                     : fmt::format("{:+.2f} +- {:.2f} %", 100.0 * p.relative.mean(),
+                                                                   100.0 * p.relative.sem()));
     }
     return md;
 }

@@ -30,9 +30,6 @@ namespace agglo::study {
 inline constexpr std::array<std::array<double, 2>, 4> figure7_bands = {
     {{0.0, 0.04}, {0.18, 0.22}, {0.78, 0.82}, {0.96, 1.0}}};
 
-// The curve of agglomerate `index`, if it can be found.
-using curve_source = std::function<std::optional<study_curve>(std::uint64_t index, double mixing_ratio)>;
-
 namespace detail {
 
 inline std::vector<double> scaled(std::vector<double> v, double factor) {

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -78,6 +79,9 @@ struct study_curve {
     double mixing_ratio = 0.0;
     std::vector<double> displacement_m, force_N;
 };
+
+// The curve of agglomerate `index`, if it can be found.
+using curve_source = std::function<std::optional<study_curve>(std::uint64_t index, double mixing_ratio)>;
 
 // ---------------------------------------------------------------------------------------------------------------
 // Files: DIR/agglomerates/agglomerate_NNNNNN.{json,curve.csv,checkpoint}
