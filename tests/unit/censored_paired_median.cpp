@@ -14,6 +14,11 @@
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
 
+// A value as a run at the censoring limit sees it: exact below, only "above the limit" from there.
+agglo::value_interval seen_below(double x, double limit) {
+    return x < limit ? agglo::value_interval{x, x} : agglo::value_interval{limit, inf};
+}
+
 std::vector<agglo::value_interval> exact(const std::vector<double>& d) {
     std::vector<agglo::value_interval> v;
     for (double x : d) v.push_back({x, x});
@@ -68,8 +73,7 @@ TEST_CASE("censored median: the interval covers the true median at least as ofte
             const double candidate = reference * (1.0 + shift + scatter(rng));
             const double limit = 0.33;  // both runs stop here; above it the deformation at breakage is not seen
             plain.push_back(agglo::relative_difference({candidate, candidate}, {reference, reference}));
-            const auto seen = [&](double x) { return x < limit ? agglo::value_interval{x, x} : agglo::value_interval{limit, inf}; };
-            censored.push_back(agglo::relative_difference(seen(candidate), seen(reference)));
+            censored.push_back(agglo::relative_difference(seen_below(candidate, limit), seen_below(reference, limit)));
         }
         const auto m = agglo::median_of_intervals(plain);
         covered += m.ci_lo <= shift && shift <= m.ci_hi;
@@ -92,9 +96,8 @@ TEST_CASE("censored median: with right-censoring at F every pair counts, and a 6
     for (int i = 0; i < 400; ++i) {
         const double reference = 0.34 + 0.03 * unit(rng);
         const double candidate = reference * (1.0 + shift + 0.05 * unit(rng));
-        const auto seen = [&](double x) { return x < limit ? agglo::value_interval{x, x} : agglo::value_interval{limit, inf}; };
         censored += candidate >= limit || reference >= limit;
-        all.push_back(agglo::relative_difference(seen(candidate), seen(reference)));
+        all.push_back(agglo::relative_difference(seen_below(candidate, limit), seen_below(reference, limit)));
     }
     const auto m = agglo::median_of_intervals(all);
     INFO(censored << " censored; median in [" << m.median_lo << ", " << m.median_hi << "], 95 % interval [" << m.ci_lo

@@ -153,7 +153,8 @@ TEST_CASE("study comparison: the deformation at breakage counts the runs that do
     CHECK(whole.broken_in_neither > 10);
     CHECK(whole.relative.count == 90 - whole.broken_in_neither);
 
-    const auto earlier = agglo::study::compare_studies(reference, agglo::io::csv_table::parse(censored_results(90, 0.94, 0.35)));
+    const auto earlier =
+        agglo::study::compare_studies(reference, agglo::io::csv_table::parse(censored_results(90, 0.94, 0.35)));
     const auto& all = earlier.deformation.back();
     INFO("median [" << all.relative.median_lo << ", " << all.relative.median_hi << "], interval [" << all.relative.ci_lo
                     << ", " << all.relative.ci_hi << "], " << all.relative.below << " : " << all.relative.above);
@@ -189,7 +190,8 @@ TEST_CASE("study comparison: the force at fixed deformations is paired on the cu
     const agglo::study::curve_source reference = [&](std::uint64_t i, double a) {
         return std::optional<agglo::study::study_curve>(curve(i, a, 1.0, 0.35));
     };
-    const agglo::study::curve_source candidate = [&](std::uint64_t i, double a) -> std::optional<agglo::study::study_curve> {
+    const agglo::study::curve_source candidate = [&](std::uint64_t i,
+                                                     double a) -> std::optional<agglo::study::study_curve> {
         if (i == 3) return std::nullopt;
         return curve(i, a, 1.05, i == 2 ? 0.12 : 0.35);
     };

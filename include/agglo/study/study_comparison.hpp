@@ -165,7 +165,8 @@ namespace detail {
 }
 
 // The bands of the report, then all a.
-inline constexpr std::array<std::array<double, 2>, 4> comparison_bands = {{{0.0, 0.2}, {0.2, 0.8}, {0.8, 1.0}, {0.0, 1.0}}};
+inline constexpr std::array<std::array<double, 2>, 4> comparison_bands = {
+    {{0.0, 0.2}, {0.2, 0.8}, {0.8, 1.0}, {0.0, 1.0}}};
 
 }  // namespace detail
 
@@ -350,7 +351,9 @@ inline constexpr std::array<double, 3> curve_deformations = {0.10, 0.15, 0.20};
                       "sign test p | median | 95 % interval | consistent with 0 |\n| --- | --- | --- | --- | --- | "
                       "--- | --- | --- |\n",
                       c.limits.reference, c.limits.candidate);
-    const auto percent = [](double x) { return std::isfinite(x) ? fmt::format("{:+.1f} %", 100.0 * x) : fmt::format("{}", x); };
+    const auto percent = [](double x) {
+        return std::isfinite(x) ? fmt::format("{:+.1f} %", 100.0 * x) : fmt::format("{}", x);
+    };
     for (const auto& d : c.deformation) {
         const auto& m = d.relative;
         const std::string median = m.count == 0                  ? std::string("n/a")

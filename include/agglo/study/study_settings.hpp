@@ -138,7 +138,8 @@ void preset_one(std::vector<preset_change>& changes, const option_given& given, 
 namespace detail {
 
 // Both presets: the paper's force samples per mm at the final wall speed, and the run stopped after its breakage.
-inline void preset_sampling_and_stop(std::vector<preset_change>& c, const option_given& given, compression_params& comp) {
+inline void preset_sampling_and_stop(std::vector<preset_change>& c, const option_given& given,
+                                     compression_params& comp) {
     const double interval = paper_output_interval(comp.wall_speed);
     preset_one(c, given, "--output-interval", comp.output_interval, interval, fmt::format("{:.3g}", interval),
                "the paper's force samples per mm of displacement at this wall speed");
@@ -195,10 +196,12 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
     auto& comp = s.compression;
     const compression_params paper;
     detail::preset_one(c, given, "--wall-speed", comp.wall_speed, fast_wall_speed, fmt::format("{}", fast_wall_speed),
-                       fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps", fast_wall_speed / paper.wall_speed));
+                       fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps",
+                                   fast_wall_speed / paper.wall_speed));
     detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, fast_dt_fraction,
                        fmt::format("{}", fast_dt_fraction),
-                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps", fast_dt_fraction / paper.dt_fraction));
+                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps",
+                                   fast_dt_fraction / paper.dt_fraction));
     // The chatter's mean belongs to the constant rolling torque; another --rolling has none to emulate.
     const double chatter =
         s.rolling == rolling_model::constant ? paper_rolling_chatter_step(comp.wall_speed) : 0.0;
