@@ -240,11 +240,7 @@ int compare(const command& c) {
         {max_deformation_of(reference, c.o.quiet), max_deformation_of(candidate, c.o.quiet)});
     // The curves, where both are studies of agglo-study (a folder of collected runs may have none).
     const auto curves_of = [](const fs::path& dir) -> agglo::study::curve_source {
-        return [dir](std::uint64_t index, double a) -> std::optional<agglo::study::study_curve> {
-            const auto path = agglo::study::agglomerate_path(dir, index, "curve.csv");
-            if (!fs::exists(path)) return std::nullopt;
-            return agglo::study::load_curve(path, index, a);
-        };
+        return [dir](std::uint64_t index, double a) { return agglo::study::load_curve_if_any(dir, index, a); };
     };
     if (reference_table.has("initial_height_m"))
         comparison.curves = agglo::study::compare_curves(reference_table, candidate_table, curves_of(reference),

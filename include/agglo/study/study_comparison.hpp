@@ -45,6 +45,7 @@
 #include <fmt/format.h>
 
 #include "agglo/core/error.hpp"
+#include "agglo/core/linear_interpolation.hpp"
 #include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/io/csv.hpp"
 #include "agglo/stats/censored_paired_median.hpp"
@@ -237,14 +238,7 @@ inline constexpr std::array<std::array<double, 2>, 4> comparison_bands = {
 // The force at a fixed deformation (displacement / initial height), interpolated linearly between samples; NaN
 // where the curve does not reach it.
 [[nodiscard]] inline double force_at_deformation(const study_curve& c, double deformation, double initial_height) {
-    const double x = deformation * initial_height;
-    const auto& d = c.displacement_m;
-    const auto it = std::lower_bound(d.begin(), d.end(), x);
-    if (it == d.end()) return std::numeric_limits<double>::quiet_NaN();
-    const std::size_t k = static_cast<std::size_t>(it - d.begin());
-    if (k == 0) return c.force_N[0];
-    const double t = (x - d[k - 1]) / (d[k] - d[k - 1]);
-    return c.force_N[k - 1] + t * (c.force_N[k] - c.force_N[k - 1]);
+    return interpolate_linear(c.displacement_m, c.force_N, deformation * initial_height);
 }
 
 // Paired force at the deformations of curve_deformations, per band and over all a: the load path before breakage.

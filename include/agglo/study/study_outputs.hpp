@@ -32,9 +32,7 @@ inline std::vector<std::string> write_study_outputs(const collected_study& study
     const curve_source curves = [&](std::uint64_t index, double mixing_ratio) -> std::optional<study_curve> {
         const auto it = folder_of.find(index);
         if (it == folder_of.end()) return std::nullopt;
-        const auto path = agglomerate_path(it->second, index, "curve.csv");
-        if (!std::filesystem::exists(path)) return std::nullopt;
-        return load_curve(path, index, mixing_ratio);
+        return load_curve_if_any(it->second, index, mixing_ratio);
     };
     std::vector<std::string> files = {"results.csv"};
     for (const std::string& f : write_figures(table, curves, out)) files.push_back(f);

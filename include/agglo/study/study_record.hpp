@@ -139,6 +139,14 @@ inline void save_curve(const std::filesystem::path& path, const study_curve& c) 
     return {index, mixing_ratio, t.column("displacement_m"), t.column("force_N")};
 }
 
+// The curve of agglomerate `index` in dir, if it has one.
+[[nodiscard]] inline std::optional<study_curve> load_curve_if_any(const std::filesystem::path& dir, std::uint64_t index,
+                                                                  double mixing_ratio) {
+    const auto path = agglomerate_path(dir, index, "curve.csv");
+    if (!std::filesystem::exists(path)) return std::nullopt;
+    return load_curve(path, index, mixing_ratio);
+}
+
 // The finished record of agglomerate `index` in dir, if there is one.
 [[nodiscard]] inline std::optional<study_record> load_record(const std::filesystem::path& dir, std::uint64_t index) {
     const auto path = agglomerate_path(dir, index, "json");

@@ -40,6 +40,7 @@
 #include <vector>
 
 #include "agglo/core/error.hpp"
+#include "agglo/core/linear_interpolation.hpp"
 #include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/microstructure/stochastic_agglomerate.hpp"
 #include "agglo/verification/record.hpp"
@@ -146,9 +147,7 @@ inline double force_at(const compression_outcome& c, double u) {
     if (x.empty()) return std::numeric_limits<double>::quiet_NaN();
     if (u <= x.front()) return c.force.front();
     if (u >= x.back()) return c.force.back();
-    const auto k = static_cast<std::size_t>(std::upper_bound(x.begin(), x.end(), u) - x.begin());
-    const double t = (u - x[k - 1]) / (x[k] - x[k - 1]);
-    return c.force[k - 1] + t * (c.force[k] - c.force[k - 1]);
+    return interpolate_linear(x, c.force, u);
 }
 
 inline double relative_difference(double value, double reference) {
