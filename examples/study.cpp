@@ -242,9 +242,12 @@ int compare(const command& c) {
     const auto curves_of = [](const fs::path& dir) -> agglo::study::curve_source {
         return [dir](std::uint64_t index, double a) { return agglo::study::load_curve_if_any(dir, index, a); };
     };
-    if (reference_table.has("initial_height_m"))
+    if (reference_table.has("initial_height_m")) {
         comparison.curves = agglo::study::compare_curves(reference_table, candidate_table, curves_of(reference),
                                                          curves_of(candidate));
+        comparison.collapse = agglo::study::compare_collapse(reference_table, candidate_table, curves_of(reference),
+                                                             curves_of(candidate));
+    }
     const std::string md = agglo::study::comparison_report(comparison, reference.string(), candidate.string());
     fs::create_directories(c.o.out);
     agglo::io::write_file_atomically(c.o.out / "comparison.md", md);
@@ -254,15 +257,22 @@ int compare(const command& c) {
         fmt::print("{} of {} statistics within the reference's statistical error ({} agglomerates in both); wrote {}\n",
                    within, comparison.statistics.size(), comparison.paired_rows,
                    (c.o.out / "comparison.md").string());
-        const auto& all = comparison.deformation.back();
-        if (all.relative.count == 0)
-            fmt::print("deformation at breakage: no pair breaks in either study by its last deformation\n");
-        else
-            fmt::print("deformation at breakage, the runs that do not break counted: candidate lower : higher in {} : {} "
-                       "(sign test p = {:.2g}), median {:+.1f} to {:+.1f} %, 95 % interval [{:+.1f}, {:+.1f}] %\n",
-                       all.relative.below, all.relative.above, all.relative.sign_test_p,
-                       100.0 * all.relative.median_lo, 100.0 * all.relative.median_hi, 100.0 * all.relative.ci_lo,
-                       100.0 * all.relative.ci_hi);
+        // The verdict over all a of a censored comparison: `what` and the runs it counts as censored.
+        const auto print_censored = [](const char* what, const char* censored,
+                                       const std::vector<agglo::study::censored_deformation>& bands) {
+            if (bands.empty()) return;
+            const auto& m = bands.back().relative;
+            if (m.count == 0) {
+                fmt::print("{}: no pair has it in either study\n", what);
+                return;
+            }
+            fmt::print("{}, {} counted: candidate lower : higher in {} : {} (sign test p = {:.2g}), median {:+.1f} to "
+                       "{:+.1f} %, 95 % interval [{:+.1f}, {:+.1f}] %\n",
+                       what, censored, m.below, m.above, m.sign_test_p, 100.0 * m.median_lo, 100.0 * m.median_hi,
+                       100.0 * m.ci_lo, 100.0 * m.ci_hi);
+        };
+        print_censored("deformation at breakage", "the runs that do not break", comparison.deformation);
+        print_censored("deformation at the force's collapse", "the curves that do not collapse", comparison.collapse);
     }
     return 0;
 }

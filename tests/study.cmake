@@ -35,7 +35,7 @@ if(AGGLO_BUILD_EXAMPLES)
     FILES results.csv agglomerates/agglomerate_000001.json agglomerates/agglomerate_000003.json)
   agglo_example_test(study-compare-chosen agglo-study
     ARGS --compare ${study_out}/study-indices ${study_out}/study-tiny --out ${study_out}/study-compare-chosen
-    OUTPUT_TEXT "deformation at breakage" FILES comparison.md)
+    OUTPUT_TEXT "deformation at the force's collapse" FILES comparison.md)
   set_tests_properties("example: study-compare-chosen" PROPERTIES DEPENDS "example: study-tiny;example: study-indices")
   # A preset leaves an option given as --name=VALUE as given, and derives its chatter step from the final wall speed.
   agglo_example_test(study-fast-given agglo-study

@@ -215,3 +215,91 @@ TEST_CASE("study comparison: the force at fixed deformations is paired on the cu
     CHECK_THAT(agglo::study::comparison_report(comparison, "paper", "fast"),
                Catch::Contains("## Force before breakage at fixed deformations") && Catch::Contains("+5.00 +- 0.00 %"));
 }
+
+namespace {
+
+// A curve over a height of 8 mm, sampled every 8 um to `last`: F = 2e4 N/m x, but `peak` N at most, falling to
+// 5 N from `collapse` on (none where collapse is beyond last), after three bounces of 3 N and ten samples of 0 at
+// the first touch.
+agglo::study::study_curve collapsing(std::uint64_t i, double a, double peak, double collapse, double last) {
+    agglo::study::study_curve c{i, a, {}, {}};
+    for (int k = 0; k * 8e-6 <= last * 0.008 + 1e-12; ++k) {
+        const double x = k * 8e-6;
+        c.displacement_m.push_back(x);
+        c.force_N.push_back(k < 3 ? 3.0 : k < 13 ? 0.0 : x >= collapse * 0.008 ? 5.0 : std::min(peak, 2e4 * x));
+    }
+    return c;
+}
+
+}  // namespace
+
+// The collapse is found within the half window on either side of a sudden drop; the first touch's bounces, a drop
+// from a small early peak and a dip to above half the load are not collapses; a curve that keeps its load is
+// censored at its end.
+TEST_CASE("study comparison: the force's collapse is read from the curve alone") {
+    using agglo::study::force_collapse;
+    const double half_window = 0.5 * agglo::study::collapse_window;
+    const auto sudden = force_collapse(collapsing(0, 0.5, 40.0, 0.25, 0.35), 0.008);
+    REQUIRE(sudden);
+    CHECK(sudden->lo == sudden->hi);
+    CHECK(sudden->lo >= 0.25 - half_window);
+    CHECK(sudden->lo <= 0.25 + half_window);
+
+    const auto kept = force_collapse(collapsing(0, 0.5, 40.0, 0.5, 0.30), 0.008);
+    REQUIRE(kept);
+    CHECK(kept->lo == Approx(0.30).margin(1e-3));
+    CHECK(std::isinf(kept->hi));
+
+    // 15 N at 5 %, down to 5 N (a third of it) and up to 40 N, down to 25 N at 20 % and up to 50 N, collapse at 28 %.
+    agglo::study::study_curve two_peaks{0, 0.5, {}, {}};
+    for (int k = 0; k * 8e-6 <= 0.35 * 0.008; ++k) {
+        const double e = k * 8e-6 / 0.008;
+        two_peaks.displacement_m.push_back(k * 8e-6);
+        two_peaks.force_N.push_back(e < 0.05   ? 300.0 * e
+                                    : e < 0.06 ? 5.0
+                                    : e < 0.20 ? std::min(40.0, 5.0 + 400.0 * (e - 0.06))
+                                    : e < 0.21 ? 25.0
+                                    : e < 0.28 ? std::min(50.0, 25.0 + 500.0 * (e - 0.21))
+                                               : 2.0);
+    }
+    const auto late = force_collapse(two_peaks, 0.008);
+    REQUIRE(late);
+    CHECK(late->lo == Approx(0.28).margin(half_window));
+
+    CHECK_FALSE(force_collapse(agglo::study::study_curve{0, 0.5, {0.0}, {1.0}}, 0.008));
+    CHECK_FALSE(force_collapse(collapsing(0, 0.5, 40.0, 0.25, 0.35), 0.0));
+}
+
+// Candidates that collapse 6 % earlier on three agglomerates and not at all on the fourth: three lower, one known
+// higher, one collapsed in the reference alone; a missing curve leaves its pair out.
+TEST_CASE("study comparison: the force's collapse is paired, the curves that keep their load censored") {
+    const auto table = agglo::io::csv_table::parse(
+        "index,seed,mixing_ratio,initial_height_m\n0,1000,0.1,0.008\n1,1001,0.5,0.008\n2,1002,0.9,0.008\n"
+        "3,1003,0.95,0.008\n4,1004,0.97,0.008\n");
+    const agglo::study::curve_source reference = [](std::uint64_t i,
+                                                    double a) -> std::optional<agglo::study::study_curve> {
+        if (i == 4) return std::nullopt;
+        return collapsing(i, a, 40.0, 0.25, 0.35);
+    };
+    const agglo::study::curve_source candidate = [](std::uint64_t i, double a) {
+        return std::optional<agglo::study::study_curve>(
+            i == 3 ? collapsing(i, a, 40.0, 0.5, 0.35) : collapsing(i, a, 40.0, 0.235, 0.255));
+    };
+    const auto bands = agglo::study::compare_collapse(table, table, reference, candidate);
+    REQUIRE(bands.size() == 4);
+    const auto& all = bands.back();
+    CHECK(all.relative.count == 4);
+    CHECK(all.relative.below == 3);
+    CHECK(all.relative.above == 1);
+    CHECK(all.broken_in_reference_only == 1);
+    CHECK(all.broken_in_candidate_only == 0);
+    CHECK(all.relative.median_lo == Approx(0.235 / 0.25 - 1.0).margin(0.02));
+    CHECK(bands[0].relative.count == 1);
+    CHECK(bands[2].relative.count == 2);
+
+    auto comparison = agglo::study::compare_studies(agglo::io::csv_table::parse(censored_results(10, 1.0, 0.35)),
+                                                    agglo::io::csv_table::parse(censored_results(10, 1.0, 0.35)));
+    comparison.collapse = bands;
+    CHECK_THAT(agglo::study::comparison_report(comparison, "paper", "fast"),
+               Catch::Contains("## Deformation at the force's collapse") && Catch::Contains("| [0, 1] | 4 | 1 : 0 : 0 | 3 : 1 |"));
+}

@@ -26,7 +26,9 @@
 // share that breaks and the deformation at breakage are then one statistic, and no pair is left out for how it
 // came out in one of the two.
 // And, where both studies have their curves (compare_curves), the paired force at 10, 15 and 20 % deformation: the
-// load path before breakage, which is hardly chaotic and so shows a bias of the law or its integration sharply.
+// load path before breakage, which is hardly chaotic and so shows a bias of the law or its integration sharply; and
+// the deformation at which the force collapses (compare_collapse), censored likewise: whether the load-bearing
+// structure fails earlier, whether or not bonds still join its pieces.
 // Rows are matched by index; a pair whose seeds differ is refused (two different studies). Cost: O(rows) per
 // statistic.
 #pragma once
@@ -39,6 +41,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -110,6 +113,7 @@ struct study_comparison {
     std::vector<compared_statistic> pooled;      // force, energy and deformation over all a: paired bias only
     std::vector<censored_deformation> deformation;  // per band of the report, then over all a
     std::vector<curve_point_comparison> curves;     // compare_curves(), where both studies have their curves
+    std::vector<censored_deformation> collapse;     // compare_collapse(), likewise; "broken" there is "collapsed"
     deformation_limits limits;
     std::size_t paired_rows = 0;  // agglomerates present in both studies
 
@@ -169,6 +173,40 @@ namespace detail {
 inline constexpr std::array<std::array<double, 2>, 4> comparison_bands = {
     {{0.0, 0.2}, {0.2, 0.8}, {0.8, 1.0}, {0.0, 1.0}}};
 
+// One pair's values as intervals: the reference's, then the candidate's.
+struct interval_pair {
+    value_interval reference, candidate;
+};
+
+// Per band of comparison_bands: the censored median of candidate / reference - 1 over the pairs (one per reference
+// row, none where a side is unknown) in which either value is known exactly, and the count of each kind of pair.
+// An open interval (lo, inf) is a run in which the event (a breakage, a collapse) did not come by lo.
+[[nodiscard]] inline std::vector<censored_deformation> censored_bands(std::span<const double> mixing_ratio,
+                                                                      const std::vector<std::optional<interval_pair>>& pairs) {
+    std::vector<censored_deformation> out;
+    for (const auto& [lo, hi] : comparison_bands) {
+        censored_deformation band{lo, hi, {}};
+        std::vector<value_interval> differences;
+        for (std::size_t k = 0; k < pairs.size(); ++k) {
+            if (!pairs[k] || mixing_ratio[k] < lo || mixing_ratio[k] > hi) continue;
+            const bool r_came = pairs[k]->reference.hi < std::numeric_limits<double>::infinity();
+            const bool c_came = pairs[k]->candidate.hi < std::numeric_limits<double>::infinity();
+            band.broken_in_reference_only += r_came && !c_came;
+            band.broken_in_candidate_only += c_came && !r_came;
+            // Neither breaking by F says nothing of which breaks first; like the sign test, the interval leaves
+            // such pairs out, so that it estimates the median over the agglomerates that break in either.
+            if (!r_came && !c_came) {
+                ++band.broken_in_neither;
+                continue;
+            }
+            differences.push_back(relative_difference(pairs[k]->candidate, pairs[k]->reference));
+        }
+        band.relative = median_of_intervals(differences);
+        out.push_back(band);
+    }
+    return out;
+}
+
 }  // namespace detail
 
 [[nodiscard]] inline study_comparison compare_studies(const io::csv_table& reference, const io::csv_table& candidate,
@@ -208,30 +246,14 @@ inline constexpr std::array<std::array<double, 2>, 4> comparison_bands = {
         if (broken == 1.0 && std::isfinite(d) && d > 0.0) return value_interval{d, d};
         return std::nullopt;
     };
-    for (const auto& [lo, hi] : detail::comparison_bands) {
-        censored_deformation band{lo, hi, {}};
-        std::vector<value_interval> differences;
-        for (std::size_t k = 0; k < ref_index.size(); ++k) {
-            if (partner[k] == cand_index.size() || ref_a[k] < lo || ref_a[k] > hi) continue;
-            const std::size_t j = partner[k];
-            const auto r = seen(ref_broken[k], ref_d[k], limits.reference);
-            const auto c = seen(cand_broken[j], cand_d[j], limits.candidate);
-            if (!r || !c) continue;
-            const bool r_broke = r->hi < std::numeric_limits<double>::infinity();
-            const bool c_broke = c->hi < std::numeric_limits<double>::infinity();
-            band.broken_in_reference_only += r_broke && !c_broke;
-            band.broken_in_candidate_only += c_broke && !r_broke;
-            // Neither breaking by F says nothing of which breaks first; like the sign test, the interval leaves
-            // such pairs out, so that it estimates the median over the agglomerates that break in either.
-            if (!r_broke && !c_broke) {
-                ++band.broken_in_neither;
-                continue;
-            }
-            differences.push_back(relative_difference(*c, *r));
-        }
-        band.relative = median_of_intervals(differences);
-        out.deformation.push_back(band);
+    std::vector<std::optional<detail::interval_pair>> pairs(ref_index.size());
+    for (std::size_t k = 0; k < ref_index.size(); ++k) {
+        if (partner[k] == cand_index.size()) continue;
+        const auto r = seen(ref_broken[k], ref_d[k], limits.reference);
+        const auto c = seen(cand_broken[partner[k]], cand_d[partner[k]], limits.candidate);
+        if (r && c) pairs[k] = detail::interval_pair{*r, *c};
     }
+    out.deformation = detail::censored_bands(ref_a, pairs);
     return out;
 }
 
@@ -271,6 +293,65 @@ inline constexpr std::array<double, 3> curve_deformations = {0.10, 0.15, 0.20};
         }
     }
     return out;
+}
+
+// Where the agglomerate stops carrying the load, from its force curve alone: the first deformation at which the
+// force, averaged over collapse_window of the initial height, falls below collapse_fraction of the largest such
+// average before it, counted once that average has reached collapse_fraction of the curve's largest (the wall's
+// first touches bounce). Unlike the primary breakage it does not ask whether bonds still join the pieces: at the
+// paper's settings agglomerate 207 of the study carries 1 % of its peak force from 31 % deformation on while 18
+// intact bonds still join the two pieces that a faster wall separates (docs/benchmarks.md, "After the peak"), and
+// never breaks by the criterion. A curve that does not collapse gives (its last deformation, inf); one with fewer
+// than two samples or no positive force, nothing. Cost: O(samples).
+inline constexpr double collapse_fraction = 0.5;
+inline constexpr double collapse_window = 0.005;
+
+[[nodiscard]] inline std::optional<value_interval> force_collapse(const study_curve& c, double initial_height) {
+    const std::size_t n = std::min(c.displacement_m.size(), c.force_N.size());
+    if (n < 2 || !(initial_height > 0.0)) return std::nullopt;
+    const double half_window = 0.5 * collapse_window * initial_height;
+    std::vector<double> mean(n);
+    double sum = 0.0;
+    std::size_t lo = 0, hi = 0;  // the samples within half_window of sample k: [lo, hi)
+    for (std::size_t k = 0; k < n; ++k) {
+        while (hi < n && c.displacement_m[hi] <= c.displacement_m[k] + half_window) sum += c.force_N[hi++];
+        while (c.displacement_m[lo] < c.displacement_m[k] - half_window) sum -= c.force_N[lo++];
+        mean[k] = sum / static_cast<double>(hi - lo);
+    }
+    const double largest = *std::max_element(mean.begin(), mean.end());
+    if (!(largest > 0.0)) return std::nullopt;
+    double running = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+        running = std::max(running, mean[k]);
+        if (running >= collapse_fraction * largest && mean[k] < collapse_fraction * running) {
+            const double d = c.displacement_m[k] / initial_height;
+            return value_interval{d, d};
+        }
+    }
+    return value_interval{c.displacement_m[n - 1] / initial_height, std::numeric_limits<double>::infinity()};
+}
+
+// The deformation at the force's collapse (force_collapse), paired per band with the curves that do not collapse
+// censored, as the deformation at breakage is: whether the load-bearing structure fails earlier, apart from whether
+// the fragments' bonds have all let go. Pairs without both curves are left out.
+[[nodiscard]] inline std::vector<censored_deformation> compare_collapse(const io::csv_table& reference,
+                                                                        const io::csv_table& candidate,
+                                                                        const curve_source& reference_curves,
+                                                                        const curve_source& candidate_curves) {
+    const std::vector<std::size_t> partner = detail::partners(reference, candidate);
+    const auto index = reference.column("index"), a = reference.column("mixing_ratio");
+    const auto height = reference.column("initial_height_m");
+    std::vector<std::optional<detail::interval_pair>> pairs(index.size());
+    for (std::size_t k = 0; k < index.size(); ++k) {
+        if (partner[k] == candidate.rows()) continue;
+        const auto i = static_cast<std::uint64_t>(index[k]);
+        const auto r = reference_curves(i, a[k]);
+        const auto c = r ? candidate_curves(i, a[k]) : std::nullopt;
+        if (!r || !c) continue;
+        const auto rc = force_collapse(*r, height[k]), cc = force_collapse(*c, height[k]);
+        if (rc && cc) pairs[k] = detail::interval_pair{*rc, *cc};
+    }
+    return detail::censored_bands(a, pairs);
 }
 
 // comparison.md: one row per statistic, the verdict first.
@@ -348,16 +429,19 @@ inline constexpr std::array<double, 3> curve_deformations = {0.10, 0.15, 0.20};
     const auto percent = [](double x) {
         return std::isfinite(x) ? fmt::format("{:+.1f} %", 100.0 * x) : fmt::format("{}", x);
     };
-    for (const auto& d : c.deformation) {
-        const auto& m = d.relative;
-        const std::string median = m.count == 0                  ? std::string("n/a")
-                                   : m.median_lo == m.median_hi ? percent(m.median_lo)
-                                                                : percent(m.median_lo) + " to " + percent(m.median_hi);
-        md += fmt::format("| [{:g}, {:g}] | {} | {} : {} : {} | {} : {} | {:.2g} | {} | [{}, {}] | {} |\n", d.a_lo,
-                          d.a_hi, m.count, d.broken_in_reference_only, d.broken_in_candidate_only, d.broken_in_neither,
-                          m.below, m.above, m.sign_test_p, median, percent(m.ci_lo), percent(m.ci_hi),
-                          m.count == 0 ? "n/a" : d.consistent_with_zero() ? "yes" : "**no**");
-    }
+    const auto censored_rows = [&](const std::vector<censored_deformation>& bands) {
+        for (const auto& d : bands) {
+            const auto& m = d.relative;
+            const std::string median = m.count == 0                  ? std::string("n/a")
+                                       : m.median_lo == m.median_hi ? percent(m.median_lo)
+                                                                    : percent(m.median_lo) + " to " + percent(m.median_hi);
+            md += fmt::format("| [{:g}, {:g}] | {} | {} : {} : {} | {} : {} | {:.2g} | {} | [{}, {}] | {} |\n", d.a_lo,
+                              d.a_hi, m.count, d.broken_in_reference_only, d.broken_in_candidate_only,
+                              d.broken_in_neither, m.below, m.above, m.sign_test_p, median, percent(m.ci_lo),
+                              percent(m.ci_hi), m.count == 0 ? "n/a" : d.consistent_with_zero() ? "yes" : "**no**");
+        }
+    };
+    censored_rows(c.deformation);
     if (!c.curves.empty()) {
         md += "\n## Force before breakage at fixed deformations\n\nThe force at a deformation (displacement / initial "
               "height), candidate / reference - 1 on the same agglomerates, mean +- SE. Unlike the breakage measures "
@@ -369,6 +453,17 @@ inline constexpr std::array<double, 3> curve_deformations = {0.10, 0.15, 0.20};
                               p.relative.count() < 2 ? std::string("n/a")
                                                      : fmt::format("{:+.2f} +- {:.2f} %", 100.0 * p.relative.mean(),
                                                                    100.0 * p.relative.sem()));
+    }
+    if (!c.collapse.empty()) {
+        md += fmt::format("\n## Deformation at the force's collapse\n\nWhere the force, averaged over {:g} % of the "
+                          "initial height, first falls below {:g} % of its largest value before (force_collapse in "
+                          "study/study_comparison.hpp): where the agglomerate stops carrying the load, whether or not "
+                          "bonds still join its pieces. Counted as the deformation at breakage is above, a curve that "
+                          "does not collapse as censored at its end.\n\n| a | pairs | collapsed in reference only : "
+                          "candidate only : neither | candidate lower : higher | sign test p | median | 95 % interval | "
+                          "consistent with 0 |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
+                          100.0 * collapse_window, 100.0 * collapse_fraction);
+        censored_rows(c.collapse);
     }
     return md;
 }
