@@ -263,6 +263,27 @@ struct interval_pair {
     return interpolate_linear(c.displacement_m, c.force_N, deformation * initial_height);
 }
 
+namespace detail {
+
+// Calls visit(k, reference curve, candidate curve) for each reference row k whose agglomerate both studies have,
+// with a positive initial height and both curves.
+template <class Visit>
+void for_each_curve_pair(const io::csv_table& reference, const io::csv_table& candidate,
+                         const curve_source& reference_curves, const curve_source& candidate_curves, Visit&& visit) {
+    const std::vector<std::size_t> partner = partners(reference, candidate);
+    const auto index = reference.column("index"), a = reference.column("mixing_ratio");
+    const auto height = reference.column("initial_height_m");
+    for (std::size_t k = 0; k < index.size(); ++k) {
+        if (partner[k] == candidate.rows() || !(height[k] > 0.0)) continue;
+        const auto i = static_cast<std::uint64_t>(index[k]);
+        const auto r = reference_curves(i, a[k]);
+        const auto c = r ? candidate_curves(i, a[k]) : std::nullopt;
+        if (r && c) visit(k, *r, *c);
+    }
+}
+
+}  // namespace detail
+
 // Paired force at the deformations of curve_deformations, per band and over all a: the load path before breakage.
 // Unlike the breakage measures it is hardly chaotic (at the paper's settings a run and its twin agree to 0.1 % at
 // 10 % and 1 % at 15 %; docs/accuracy.md), so a few dozen pairs resolve a bias of a per cent or two in the law or
@@ -273,25 +294,19 @@ inline constexpr std::array<double, 3> curve_deformations = {0.10, 0.15, 0.20};
                                                                         const io::csv_table& candidate,
                                                                         const curve_source& reference_curves,
                                                                         const curve_source& candidate_curves) {
-    const std::vector<std::size_t> partner = detail::partners(reference, candidate);
-    const auto index = reference.column("index"), a = reference.column("mixing_ratio");
-    const auto height = reference.column("initial_height_m");
+    const auto a = reference.column("mixing_ratio"), height = reference.column("initial_height_m");
     std::vector<curve_point_comparison> out;
     for (const auto& [lo, hi] : detail::comparison_bands)
         for (const double e : curve_deformations) out.push_back({lo, hi, e, {}});
-    for (std::size_t k = 0; k < index.size(); ++k) {
-        if (partner[k] == candidate.rows() || !(height[k] > 0.0)) continue;
-        const auto i = static_cast<std::uint64_t>(index[k]);
-        const auto r = reference_curves(i, a[k]);
-        const auto c = r ? candidate_curves(i, a[k]) : std::nullopt;
-        if (!r || !c) continue;
-        for (auto& row : out) {
-            if (a[k] < row.a_lo || a[k] > row.a_hi) continue;
-            const double fr = force_at_deformation(*r, row.deformation, height[k]);
-            const double fc = force_at_deformation(*c, row.deformation, height[k]);
-            if (fr > 0.0 && std::isfinite(fc)) row.relative.add(fc / fr - 1.0);
-        }
-    }
+    detail::for_each_curve_pair(reference, candidate, reference_curves, candidate_curves,
+                                [&](std::size_t k, const study_curve& r, const study_curve& c) {
+                                    for (auto& row : out) {
+                                        if (a[k] < row.a_lo || a[k] > row.a_hi) continue;
+                                        const double fr = force_at_deformation(r, row.deformation, height[k]);
+                                        const double fc = force_at_deformation(c, row.deformation, height[k]);
+                                        if (fr > 0.0 && std::isfinite(fc)) row.relative.add(fc / fr - 1.0);
+                                    }
+                                });
     return out;
 }
 
@@ -338,19 +353,13 @@ inline constexpr double collapse_window = 0.005;
                                                                         const io::csv_table& candidate,
                                                                         const curve_source& reference_curves,
                                                                         const curve_source& candidate_curves) {
-    const std::vector<std::size_t> partner = detail::partners(reference, candidate);
-    const auto index = reference.column("index"), a = reference.column("mixing_ratio");
-    const auto height = reference.column("initial_height_m");
-    std::vector<std::optional<detail::interval_pair>> pairs(index.size());
-    for (std::size_t k = 0; k < index.size(); ++k) {
-        if (partner[k] == candidate.rows()) continue;
-        const auto i = static_cast<std::uint64_t>(index[k]);
-        const auto r = reference_curves(i, a[k]);
-        const auto c = r ? candidate_curves(i, a[k]) : std::nullopt;
-        if (!r || !c) continue;
-        const auto rc = force_collapse(*r, height[k]), cc = force_collapse(*c, height[k]);
-        if (rc && cc) pairs[k] = detail::interval_pair{*rc, *cc};
-    }
+    const auto a = reference.column("mixing_ratio"), height = reference.column("initial_height_m");
+    std::vector<std::optional<detail::interval_pair>> pairs(a.size());
+    detail::for_each_curve_pair(reference, candidate, reference_curves, candidate_curves,
+                                [&](std::size_t k, const study_curve& r, const study_curve& c) {
+                                    const auto rc = force_collapse(r, height[k]), cc = force_collapse(c, height[k]);
+                                    if (rc && cc) pairs[k] = detail::interval_pair{*rc, *cc};
+                                });
     return detail::censored_bands(a, pairs);
 }
 
