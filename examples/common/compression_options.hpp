@@ -54,8 +54,9 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
                &c.local_damping);
     cli.option("--rolling-chatter-step", "F",
                "constant rolling only: cap each particle's rolling torque at its mean under chatter at a step of F "
-               "Rayleigh times, without chatter (0: the law as integrated; --fast in agglo-study sets the paper's "
-               "0.1 scaled with the wall's speed-up over 0.02 m/s, 5 at its 1 m/s; docs/accuracy.md)",
+               "Rayleigh times, without chatter; 0 or at least --dt-fraction (0: the law as integrated; --fast in "
+               "agglo-study sets the paper's 0.1 scaled with the wall's speed-up over 0.02 m/s, 5 at its 1 m/s; "
+               "docs/accuracy.md)",
                &c.rolling_chatter_step);
     cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
                &c.criterion.largest_fraction);

@@ -173,6 +173,15 @@ TEST_CASE("compression: the walls start touching the agglomerate, and bad parame
     CHECK_THROWS_AS(bad([](auto& c) { c.dt_fraction = 0; }), agglo::invalid_parameter);
     CHECK_THROWS_AS(bad([](auto& c) { c.particle_particle.restitution = 0; }), agglo::invalid_parameter);
     CHECK_THROWS_AS(bad([](auto& c) { c.binder.poisson_ratio = 0.7; }), agglo::invalid_parameter);
+    CHECK_THROWS_AS(bad([](auto& c) { c.rolling_chatter_step = 0.5 * c.dt_fraction; }), agglo::invalid_parameter);
+    CHECK_NOTHROW(bad([](auto& c) { c.rolling_chatter_step = c.dt_fraction; }));
+    // Under the stiffness rule the step is held within the cap's time instead.
+    const auto held = bad([](auto& c) {
+        c.time_step = agglo::time_step_rule::stiffness;
+        c.dt_fraction = 0.8;
+        c.rolling_chatter_step = 0.05;
+    });
+    CHECK(held.dt() <= 0.05 * held.rayleigh_time() * (1.0 + 1e-12));
 }
 
 TEST_CASE("compression: a run resumed from a checkpoint continues exactly as the uninterrupted one") {

@@ -156,3 +156,18 @@ TEST_CASE("capped at its chatter mean, the rolling torque of a fast run is the s
                                                   moment, 400000);
     CHECK(spinning.resistance == Approx(moment).epsilon(1e-3));
 }
+
+// Why compression_params refuses a cap below the step: the capped torque I w / tau turns a spin by w dt / tau in one
+// step, so with tau = dt / 3 it reverses the spin it holds and chatters as the law it replaces does; at tau = dt it
+// stops it at most.
+TEST_CASE("capped at a time below the step, the rolling torque reverses the spin; at the step it does not",
+          "[rolling]") {
+    const double radius = 2.5e-4;
+    const double mass = 2500.0 * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+    const double inertia = 0.4 * mass * radius * radius;
+    const double moment = 0.05 * 10.0 * radius;
+    const double dt = 3.0 * 2.74e-8;  // --fast's step
+    const double spin = 0.25 * moment * dt / inertia;
+    CHECK(capped_resistance(spin, dt, dt / 3.0, moment, 20000).reversed);
+    CHECK_FALSE(capped_resistance(spin, dt, dt, moment, 20000).reversed);
+}

@@ -370,6 +370,14 @@ TEST_CASE("study: a preset leaves the options a user named, and derives the rest
     CHECK(sampled.compression.output_interval * 0.25 ==
           Approx(study_settings{}.compression.output_interval * study_settings{}.compression.wall_speed).epsilon(1e-12));
 
+    // Below 0.06 m/s the paper's chatter step scaled with the wall falls under 0.3: the step follows it down.
+    study_settings slow;
+    slow.compression.wall_speed = 0.05;
+    (void)apply_fast(slow, [](std::string_view option) { return option == "--wall-speed"; });
+    CHECK(slow.compression.rolling_chatter_step == Approx(0.25).epsilon(1e-12));
+    CHECK(slow.compression.dt_fraction == Approx(0.25).epsilon(1e-12));
+    CHECK_NOTHROW(slow.validate());
+
     study_settings no_rolling;
     no_rolling.rolling = rolling_model::none;
     const auto none = apply_fast(no_rolling);

@@ -104,7 +104,9 @@ struct compression_params {
     // alpha of Cundall's local damping (forces/local_damping.hpp), [0, 1); 0: none, as the paper (MUSEN).
     double local_damping = 0.0;
     // Constant-torque rolling only: each particle's rolling torque capped at its mean under chatter at a step of
-    // this many smallest Rayleigh times (forces/rolling_chatter_mean.hpp), >= 0; 0: the law as integrated.
+    // this many smallest Rayleigh times (forces/rolling_chatter_mean.hpp); 0: the law as integrated. At least the
+    // step: a cap I w / tau with tau below the step reverses the spin it holds within one step, and chatters itself
+    // (under time_step_rule::stiffness the step is held at tau or below instead).
     double rolling_chatter_step = 0.0;
 
     void validate() const {
@@ -123,6 +125,10 @@ struct compression_params {
         criterion.validate();
         validate_local_damping(local_damping);
         require_non_negative("rolling_chatter_step", rolling_chatter_step);
+        if (time_step == time_step_rule::rayleigh && rolling_chatter_step > 0.0 && rolling_chatter_step < dt_fraction)
+            throw invalid_parameter("rolling_chatter_step", rolling_chatter_step,
+                                    "0, or at least dt_fraction = " + detail::format_number(dt_fraction) +
+                                        " (a cap below the step reverses the spins it holds, and chatters)");
     }
 };
 
@@ -480,7 +486,7 @@ private:
     // Contacts that form in between have no stiffness yet, so the step is also kept below the critical step of an
     // impact at the fastest closing speed there is (the wall's plus twice the fastest particle's; timestep.hpp,
     // hertz_critical_step at the smallest sphere): without it the first steps, taken from the soft bonds alone, let
-    // the arriving wall sink into the top sphere.
+    // the arriving wall sink into the top sphere. Nor does it exceed the rolling cap's time (rolling_chatter_step).
     static constexpr std::uint64_t stiffness_interval = 10;
     void update_time_step() {
         const double springs = stiffness_time_step(state_, bonds_, bond_law_, pairs_,
@@ -494,6 +500,7 @@ private:
             std::min(hertz_critical_step(materials_(0, 0), 0.5 * r_min_, 0.5 * m_min, closing),
                      hertz_critical_step(materials_(0, walls_[0].material()), r_min_, m_min, closing));
         dt_ = params_.dt_fraction * std::min(springs, impacts);
+        if (params_.rolling_chatter_step > 0.0) dt_ = std::min(dt_, params_.rolling_chatter_step * rayleigh_time_);
         integrator_.set_dt(dt_);
     }
     // No escape radius: a bond that breaks can throw a small particle off at tens of m/s (its elastic energy,

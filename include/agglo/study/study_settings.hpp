@@ -198,13 +198,15 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
     detail::preset_one(c, given, "--wall-speed", comp.wall_speed, fast_wall_speed, fmt::format("{}", fast_wall_speed),
                        fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps",
                                    fast_wall_speed / paper.wall_speed));
-    detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, fast_dt_fraction,
-                       fmt::format("{}", fast_dt_fraction),
-                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps",
-                                   fast_dt_fraction / paper.dt_fraction));
     // The chatter's mean belongs to the constant rolling torque; another --rolling has none to emulate.
     const double chatter =
         s.rolling == rolling_model::constant ? paper_rolling_chatter_step(comp.wall_speed) : 0.0;
+    // The step stays within the cap's time, which a wall below 0.06 m/s brings under 0.3 (compression_params).
+    const double cap = given && given("--rolling-chatter-step") ? comp.rolling_chatter_step : chatter;
+    const double step = cap > 0.0 ? std::min(fast_dt_fraction, cap) : fast_dt_fraction;
+    detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, step, fmt::format("{:.3g}", step),
+                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps{1}", step / paper.dt_fraction,
+                                   step < fast_dt_fraction ? " (no longer than the rolling cap's time)" : ""));
     detail::preset_one(c, given, "--rolling-chatter-step", comp.rolling_chatter_step, chatter,
                        fmt::format("{:.3g}", chatter),
                        s.rolling == rolling_model::constant
