@@ -193,8 +193,8 @@ struct interval_pair {
             const bool c_came = pairs[k]->candidate.hi < std::numeric_limits<double>::infinity();
             band.broken_in_reference_only += r_came && !c_came;
             band.broken_in_candidate_only += c_came && !r_came;
-            // Neither breaking by F says nothing of which breaks first; like the sign test, the interval leaves
-            // such pairs out, so that it estimates the median over the agglomerates that break in either.
+            // Neither run's event by its limit says nothing of which comes first; like the sign test, the interval
+            // leaves such pairs out, so that it estimates the median over the agglomerates with the event in either.
             if (!r_came && !c_came) {
                 ++band.broken_in_neither;
                 continue;
