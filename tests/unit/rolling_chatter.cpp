@@ -25,26 +25,32 @@
 
 namespace {
 
+// The sphere of every drive here: glass (2500 kg/m^3), r = 0.25 mm, and the law's rolling moment M at a contact
+// force of 10 N with mu_r = 0.05.
+constexpr double sphere_radius = 2.5e-4;
+constexpr double sphere_mass = 2500.0 * 4.0 / 3.0 * std::numbers::pi * sphere_radius * sphere_radius * sphere_radius;
+constexpr double sphere_inertia = 0.4 * sphere_mass * sphere_radius * sphere_radius;
+constexpr double sphere_moment = 0.05 * 10.0 * sphere_radius;
+
 // Mean torque of the spring (the resistance the law puts up), N m, over the second half of `steps` steps.
-double mean_resistance(double spin_rate, double dt, double moment, double inertia, int steps) {
+double mean_resistance(double spin_rate, double dt, int steps) {
     const agglo::constant_torque_rolling law;
     agglo::pair_properties p;
     p.rolling_friction = 0.05;
     agglo::normal_response n;
-    const double radius = 2.5e-4;
-    n.force = moment / (p.rolling_friction * radius);
+    n.force = sphere_moment / (p.rolling_friction * sphere_radius);
     // Stiff enough that the lag behind the anchor stays small: full M at a lag of 1e-3 rad.
-    const double spring = moment / 1e-3;
+    const double spring = sphere_moment / 1e-3;
     agglo::no_history h;
     double angle = 0.0, spin = 0.0, time = 0.0, sum = 0.0;
     int counted = 0;
     for (int s = 0; s < steps; ++s) {
         agglo::contact_kinematics k;
         k.spin_i = agglo::vec3(0, 0, spin);  // the half-step spin, as the contact drivers pass it
-        k.radius_i = radius;
+        k.radius_i = sphere_radius;
         const double drive = -spring * (angle - spin_rate * time);
         const double rolling = law.evaluate(k, p, n, h, dt).torque_i.z();
-        spin += (drive + rolling) * dt / inertia;
+        spin += (drive + rolling) * dt / sphere_inertia;
         angle += spin * dt;
         time += dt;
         if (s >= steps / 2) {
@@ -59,22 +65,18 @@ double mean_resistance(double spin_rate, double dt, double moment, double inerti
 
 TEST_CASE("the constant rolling torque chatters into a viscous one: mean torque min(M, I w / dt)", "[rolling]") {
     // A small glass sphere (r = 0.25 mm) at the paper's step and at a quarter of it, with a contact force of 10 N.
-    const double radius = 2.5e-4;
-    const double mass = 2500.0 * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
-    const double inertia = 0.4 * mass * radius * radius;
-    const double moment = 0.05 * 10.0 * radius;
     for (const double dt : {2.74e-8, 0.25 * 2.74e-8}) {
-        const double viscous = inertia / dt;  // N m s/rad
+        const double viscous = sphere_inertia / dt;  // N m s/rad
         for (const double share : {0.02, 0.05, 0.1, 0.25, 0.5, 0.8}) {
-            const double measured = mean_resistance(share * moment / viscous, dt, moment, inertia, 200000);
-            INFO("dt " << dt << " s, I w / (dt M) = " << share << ": mean torque / M = " << measured / moment);
+            const double measured = mean_resistance(share * sphere_moment / viscous, dt, 200000);
+            INFO("dt " << dt << " s, I w / (dt M) = " << share << ": mean torque / M = " << measured / sphere_moment);
             // The spin's signs repeat in a limit cycle of a few to some twenty steps, so the mean torque is M times a
             // ratio of small integers near I w / (dt M): a scan of shares 0.005 to 0.8 (and of a ten times softer
             // spring) put it within 0.06 M of the formula. 0.07 M holds that; the continuum law would give M.
-            CHECK(std::abs(measured / moment - share) < 0.07);
+            CHECK(std::abs(measured / sphere_moment - share) < 0.07);
         }
         // A spin fast enough for one step's impulse never to reverse it gets the full torque of the continuum law.
-        CHECK(mean_resistance(3.0 * moment / viscous, dt, moment, inertia, 200000) == Approx(moment).epsilon(1e-3));
+        CHECK(mean_resistance(3.0 * sphere_moment / viscous, dt, 200000) == Approx(sphere_moment).epsilon(1e-3));
     }
 }
 
@@ -87,17 +89,16 @@ struct capped_run {
     double resistance = 0.0;
     bool reversed = false;
 };
-capped_run capped_resistance(double spin_rate, double dt, double tau, double moment, int steps) {
-    const double radius = 2.5e-4;
+capped_run capped_resistance(double spin_rate, double dt, double tau, int steps) {
     agglo::sphere_packing one;
-    one.push_back(agglo::vec3::Zero(), radius);
+    one.push_back(agglo::vec3::Zero(), sphere_radius);
     agglo::particle_state<true> state(one, 2500.0);
     const agglo::constant_torque_rolling law;
     agglo::pair_properties p;
     p.rolling_friction = 0.05;
     agglo::normal_response n;
-    n.force = moment / (p.rolling_friction * radius);
-    const double spring = moment / 1e-3;
+    n.force = sphere_moment / (p.rolling_friction * sphere_radius);
+    const double spring = sphere_moment / 1e-3;
     agglo::no_history h;
     agglo::leapfrog integrator(dt);
     agglo::dissipative_contact_terms terms;
@@ -109,7 +110,7 @@ capped_run capped_resistance(double spin_rate, double dt, double tau, double mom
         integrator.step(state, [&](agglo::particle_state<true>& st) {
             agglo::contact_kinematics k;
             k.spin_i = st.angular_velocities()[0];
-            k.radius_i = radius;
+            k.radius_i = sphere_radius;
             const agglo::vec3 rolling = law.evaluate(k, p, n, h, dt).torque_i;
             drive = -spring * (angle - spin_rate * integrator.time());
             st.torques()[0] = agglo::vec3(0, 0, drive) + rolling;
@@ -131,30 +132,26 @@ capped_run capped_resistance(double spin_rate, double dt, double tau, double mom
 
 TEST_CASE("capped at its chatter mean, the rolling torque of a fast run is the slow run's, without chatter",
           "[rolling]") {
-    const double radius = 2.5e-4;
-    const double mass = 2500.0 * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
-    const double inertia = 0.4 * mass * radius * radius;
-    const double moment = 0.05 * 10.0 * radius;
     const double dt = 2.74e-8;  // the paper's step
     const double speed_up = 50.0;
     for (const double share : {0.05, 0.25, 0.5}) {
-        const double slow_spin = share * moment * dt / inertia;
-        const double slow = mean_resistance(slow_spin, dt, moment, inertia, 200000);
+        const double slow_spin = share * sphere_moment * dt / sphere_inertia;
+        const double slow = mean_resistance(slow_spin, dt, 200000);
         // 50 times the spin, three times the step, and the chatter mean of the paper's step scaled by 50.
-        const capped_run fast = capped_resistance(speed_up * slow_spin, 3.0 * dt, speed_up * dt, moment, 20000);
-        INFO("I w / (dt M) = " << share << ": slow, chattering " << slow / moment << " M; fast, capped "
-                               << fast.resistance / moment << " M");
+        const capped_run fast = capped_resistance(speed_up * slow_spin, 3.0 * dt, speed_up * dt, 20000);
+        INFO("I w / (dt M) = " << share << ": slow, chattering " << slow / sphere_moment << " M; fast, capped "
+                               << fast.resistance / sphere_moment << " M");
         // Capped, the torque is smooth, I w / tau exactly at a steady spin: 1 % covers the spring's small lag.
-        CHECK(fast.resistance == Approx(share * moment).epsilon(1e-2));
+        CHECK(fast.resistance == Approx(share * sphere_moment).epsilon(1e-2));
         // And it equals the chattering slow run's mean within that one's quantisation (0.07 M, above).
-        CHECK(std::abs(fast.resistance - slow) < 0.07 * moment);
+        CHECK(std::abs(fast.resistance - slow) < 0.07 * sphere_moment);
         CHECK_FALSE(fast.reversed);
     }
     // Past the cap the law's own torque, the continuum value M, acts unchanged. Nothing damps the spring's
     // oscillation about the spin then, so the mean is taken over many of its periods (about 440 steps each).
-    const capped_run spinning = capped_resistance(3.0 * moment * speed_up * dt / inertia, 3.0 * dt, speed_up * dt,
-                                                  moment, 400000);
-    CHECK(spinning.resistance == Approx(moment).epsilon(1e-3));
+    const capped_run spinning =
+        capped_resistance(3.0 * sphere_moment * speed_up * dt / sphere_inertia, 3.0 * dt, speed_up * dt, 400000);
+    CHECK(spinning.resistance == Approx(sphere_moment).epsilon(1e-3));
 }
 
 // Why compression_params refuses a cap below the step: the capped torque I w / tau turns a spin by w dt / tau in one
@@ -162,12 +159,8 @@ TEST_CASE("capped at its chatter mean, the rolling torque of a fast run is the s
 // stops it at most.
 TEST_CASE("capped at a time below the step, the rolling torque reverses the spin; at the step it does not",
           "[rolling]") {
-    const double radius = 2.5e-4;
-    const double mass = 2500.0 * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
-    const double inertia = 0.4 * mass * radius * radius;
-    const double moment = 0.05 * 10.0 * radius;
     const double dt = 3.0 * 2.74e-8;  // --fast's step
-    const double spin = 0.25 * moment * dt / inertia;
-    CHECK(capped_resistance(spin, dt, dt / 3.0, moment, 20000).reversed);
-    CHECK_FALSE(capped_resistance(spin, dt, dt, moment, 20000).reversed);
+    const double spin = 0.25 * sphere_moment * dt / sphere_inertia;
+    CHECK(capped_resistance(spin, dt, dt / 3.0, 20000).reversed);
+    CHECK_FALSE(capped_resistance(spin, dt, dt, 20000).reversed);
 }
