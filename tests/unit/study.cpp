@@ -340,9 +340,9 @@ TEST_CASE("study: the --fast preset changes the wall speed, the step, the rollin
     // Every change is printed, under the option that makes it.
     REQUIRE(changes.size() == 5);
     CHECK(changes[0].option == "--wall-speed");
-    CHECK(changes[1].option == "--dt-fraction");
-    CHECK(changes[2].option == "--rolling-chatter-step");
-    CHECK(changes[2].value == "5");
+    CHECK(changes[1].option == "--rolling-chatter-step");
+    CHECK(changes[1].value == "5");
+    CHECK(changes[2].option == "--dt-fraction");
     CHECK(settings_manifest(fast) != settings_manifest(paper));  // no resume or merge across the two
 }
 
@@ -360,8 +360,8 @@ TEST_CASE("study: a preset leaves the options a user named, and derives the rest
     REQUIRE(changes.size() == 5);
     CHECK(changes[0].given);
     CHECK(changes[0].value == "1");  // what --fast would have chosen, for "as given (not the preset's 1)"
-    CHECK_FALSE(changes[1].given);
-    CHECK(changes[2].value == "0.5");
+    CHECK(changes[1].value == "0.5");
+    CHECK_FALSE(changes[2].given);
     CHECK(changes[3].given);
 
     study_settings sampled;  // the sampling follows a named wall speed when it is not named itself
@@ -377,12 +377,16 @@ TEST_CASE("study: a preset leaves the options a user named, and derives the rest
     CHECK(slow.compression.rolling_chatter_step == Approx(0.25).epsilon(1e-12));
     CHECK(slow.compression.dt_fraction == Approx(0.25).epsilon(1e-12));
     CHECK_NOTHROW(slow.validate());
+    study_settings named_cap;  // and a cap the user names
+    named_cap.compression.rolling_chatter_step = 0.2;
+    (void)apply_fast(named_cap, [](std::string_view option) { return option == "--rolling-chatter-step"; });
+    CHECK(named_cap.compression.dt_fraction == Approx(0.2).epsilon(1e-12));
 
     study_settings no_rolling;
     no_rolling.rolling = rolling_model::none;
     const auto none = apply_fast(no_rolling);
     CHECK(no_rolling.compression.rolling_chatter_step == 0.0);
-    CHECK(none[2].value == "0");
+    CHECK(none[1].value == "0");
 
     study_settings quick;
     quick.count = 3;

@@ -201,18 +201,18 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
     // The chatter's mean belongs to the constant rolling torque; another --rolling has none to emulate.
     const double chatter =
         s.rolling == rolling_model::constant ? paper_rolling_chatter_step(comp.wall_speed) : 0.0;
-    // The step stays within the cap's time, which a wall below 0.06 m/s brings under 0.3 (compression_params).
-    const double cap = given && given("--rolling-chatter-step") ? comp.rolling_chatter_step : chatter;
-    const double step = cap > 0.0 ? std::min(fast_dt_fraction, cap) : fast_dt_fraction;
-    detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, step, fmt::format("{:.3g}", step),
-                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps{1}", step / paper.dt_fraction,
-                                   step < fast_dt_fraction ? " (no longer than the rolling cap's time)" : ""));
     detail::preset_one(c, given, "--rolling-chatter-step", comp.rolling_chatter_step, chatter,
                        fmt::format("{:.3g}", chatter),
                        s.rolling == rolling_model::constant
                            ? "the rolling torque as it averages at the paper's step and wall speed (it chatters into "
                              "I w / dt), which the faster wall would otherwise multiply"
                            : "none: the chatter is the constant rolling torque's, not this --rolling's");
+    // The step stays within the final cap's time, which a wall below 0.06 m/s brings under 0.3 (compression_params).
+    const double cap = comp.rolling_chatter_step;
+    const double step = cap > 0.0 ? std::min(fast_dt_fraction, cap) : fast_dt_fraction;
+    detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, step, fmt::format("{:.3g}", step),
+                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps{1}", step / paper.dt_fraction,
+                                   step < fast_dt_fraction ? " (no longer than the rolling cap's time)" : ""));
     detail::preset_sampling_and_stop(c, given, comp);
     return c;
 }
