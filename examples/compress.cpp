@@ -3,6 +3,7 @@
 #include <agglo/core/progress.hpp>
 #include <agglo/experiments/uniaxial_compression.hpp>
 #include <agglo/io/binary_archive.hpp>
+#include <agglo/io/checksum.hpp>
 #include <agglo/io/agglomerate_files.hpp>
 #include <agglo/io/json.hpp>
 #include <agglo/io/result_fields.hpp>
@@ -22,6 +23,7 @@
 #include <unistd.h>
 
 #include "common/cli.hpp"
+#include "common/memory_estimate.hpp"
 #include "common/compression_options.hpp"
 #include "common/compression_outputs.hpp"
 
@@ -118,7 +120,7 @@ int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds,
         a(std::vector<char>(o.fingerprint.begin(), o.fingerprint.end()), snapshots, next_snapshot, times, runtime);
         const std::string state = run.checkpoint();
         a(std::vector<char>(state.begin(), state.end()));
-        agglo::io::write_file_atomically(checkpoint_path, a.bytes());
+        agglo::io::write_file_atomically(checkpoint_path, agglo::io::seal(a.bytes()));
     };
     // A folder with a checkpoint is resumed, as agglo-study resumes its folder: starting over would overwrite the
     // snapshots and results of the earlier run without a word. A checkpoint of other options is refused.
@@ -129,7 +131,7 @@ int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds,
         std::vector<double> times;
         try {
             const std::string bytes = agglo::io::read_file(checkpoint_path);
-            agglo::io::binary_reader a(bytes);
+            agglo::io::binary_reader a(agglo::io::unseal(bytes, "it"));
             a(fingerprint, snapshots, next_snapshot, times, earlier_runtime, state);
         } catch (const std::exception& e) {
             throw agglo::error(fmt::format("{} cannot be read ({}): {}", checkpoint_path.string(), e.what(), fresh));
@@ -243,7 +245,11 @@ int main(int argc, char** argv) {
             bonds = std::move(agg.bonds);
         } else {
             cli.refuse_given({"--mixing-ratio", "--seed"}, "with --in: the agglomerate is read from DIR, not generated");
+            agglo::cli::require_file_memory(o.in / "particles.csv");
             spheres = agglo::io::load_particles_csv(o.in / "particles.csv");
+            agglo::cli::require_memory(static_cast<double>(spheres.size()) * agglo::cli::compression_bytes_per_particle,
+                                       fmt::format("{} ({} particles)", (o.in / "particles.csv").string(), spheres.size()),
+                                       "compress a smaller agglomerate");
             bonds = agglo::io::load_bonds_csv(o.in / "bonds.csv", spheres);
         }
         // The run itself refuses a step count no one would wait for (uniaxial_compression::max_steps).

@@ -12,6 +12,7 @@
 
 #include "common/agglomerate_options.hpp"
 #include "common/cli.hpp"
+#include "common/memory_estimate.hpp"
 #include "common/packing_options.hpp"
 
 namespace {
@@ -77,6 +78,13 @@ int main(int argc, char** argv) {
         const bool generated = packing_file.empty();
         agglo::stochastic_agglomerate agg;
         if (generated) {
+            agglo::cli::with_flag_names(agglo::cli::agglomerate_flag_names(), [&] { p.validate(); });
+            agglo::cli::require_agglomerate_memory(p, agglo::cli::generation_bytes_per_particle);
+            if (const double expected_s = p.expected_particle_count() * agglo::cli::generation_seconds_per_particle;
+                !quiet && expected_s > 30.0)
+                fmt::print("about {:.3g} particles: expect the generation to take about {:.0f} s\n",
+                           p.expected_particle_count(), expected_s);
+            std::fflush(stdout);
             agg = agglo::cli::with_flag_names(agglo::cli::agglomerate_flag_names(),
                                               [&] { return agglo::generate_agglomerate(p, seed); });
             const auto& packing = agg.packing_report;
@@ -103,7 +111,11 @@ int main(int argc, char** argv) {
                               "--initial-nominal-density", "--packing-relaxation"},
                              "with --packing: the spheres are read from the file, not generated");
             agglo::cli::with_flag_names(agglo::cli::agglomerate_flag_names(), [&] { p.validate(); });
+            agglo::cli::require_file_memory(packing_file);
             auto spheres = agglo::io::load_particles_csv(packing_file);
+            agglo::cli::require_memory(static_cast<double>(spheres.size()) * agglo::cli::generation_bytes_per_particle,
+                                       fmt::format("{} ({} particles)", packing_file.string(), spheres.size()),
+                                       "bond a smaller packing");
             const agglo::io::overlap_summary overlaps = agglo::io::measure_overlaps(spheres);
             agg = agglo::bond_agglomerate(std::move(spheres), agglo::sphere_volume(p.agglomerate_radius), p);
             agg.packing_report.max_overlap_rel = overlaps.max_overlap_rel;

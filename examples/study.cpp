@@ -29,6 +29,7 @@
 
 #include "common/agglomerate_options.hpp"
 #include "common/cli.hpp"
+#include "common/memory_estimate.hpp"
 #include "common/compression_options.hpp"
 #include "common/packing_options.hpp"
 #include "common/cpus.hpp"
@@ -191,8 +192,25 @@ std::optional<command> parse_command(int argc, char** argv) {
     agglo::cli::validate_compression_options(c.settings.compression, c.o.choice);
     agglo::cli::with_flag_names(study_flag_names(), [&] { c.settings.validate(); });
     agglo::require_non_negative("--checkpoint-interval", c.o.checkpoint_interval);
-    if (!c.o.indices.empty()) c.only = agglo::study::parse_index_list(c.o.indices, c.settings.count);
-    c.shard_size = c.selection().size();
+    const double per_shard = static_cast<double>(c.settings.count) / static_cast<double>(std::max<std::uint64_t>(1, c.o.shards));
+    agglo::cli::require_memory(per_shard * agglo::cli::study_bytes_per_agglomerate,
+                               fmt::format("--count {}", c.settings.count),
+                               "choose a smaller --count, or split it with --shards over several machines");
+    // The largest agglomerate of the study is the one of a = 0, all small particles; each worker holds one.
+    agglo::agglomerate_params largest = c.settings.microstructure;
+    largest.mixing_ratio = 0.0;
+    agglo::cli::require_agglomerate_memory(
+        largest, agglo::cli::generation_bytes_per_particle + agglo::cli::compression_bytes_per_particle,
+        c.o.workers ? static_cast<unsigned>(c.o.workers) : std::max(1u, std::thread::hardware_concurrency()));
+    if (!c.o.indices.empty()) {
+        try {
+            c.only = agglo::study::parse_index_list(c.o.indices, c.settings.count);
+        } catch (const agglo::invalid_parameter& e) {
+            throw agglo::cli::usage_error(fmt::format("--{}", e.what()));  // "indices: ...", the flag's word
+        }
+    }
+    c.shard_size = agglo::cli::with_flag_names({{"shard", "--shard"}, {"shards", "--shards"}},
+                                               [&] { return c.selection().size(); });
     if (!c.only.empty() && c.shard_size == 0)
         throw agglo::cli::usage_error(fmt::format("--indices {} has no agglomerate of shard {} of {}", c.o.indices,
                                                   c.o.shard, c.o.shards));

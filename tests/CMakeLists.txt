@@ -40,6 +40,16 @@ if(AGGLO_BUILD_EXAMPLES)
               -DJSON=${X_JSON} "-DKEYS=${keys}" -DEXPECT_FAIL=${X_EXPECT_FAIL} "-DERROR_TEXT=${X_ERROR_TEXT}"
               "-DOUTPUT_TEXT=${X_OUTPUT_TEXT}" -P ${CMAKE_CURRENT_SOURCE_DIR}/examples/run_example.cmake)
     set_tests_properties("example: ${name}" PROPERTIES TIMEOUT 600)
+    # Every refusal a test checks becomes a row of docs/checked-inputs.md, written with paths relative to the tree.
+    if(X_EXPECT_FAIL)
+      string(REPLACE ";" " " shown "${X_ARGS}")
+      string(REPLACE "|" "\\|" error_text "${X_ERROR_TEXT}")
+      set(row "| `${program}` | `${shown}` | ${error_text} |")
+      string(REPLACE "${CMAKE_CURRENT_SOURCE_DIR}/" "tests/" row "${row}")
+      string(REPLACE "${CMAKE_CURRENT_BINARY_DIR}/" "" row "${row}")
+      string(REPLACE ";" "," row "${row}")
+      set_property(GLOBAL APPEND PROPERTY agglo_checked_inputs "${row}")
+    endif()
   endfunction()
 
   agglo_example_test(generate-default agglo-generate ARGS --quiet --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-default
@@ -51,13 +61,18 @@ if(AGGLO_BUILD_EXAMPLES)
          --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-from-packing
     FILES particles.csv bonds.csv summary.json JSON summary.json KEYS n_bonds connected bond_volume_ratio)
   set_tests_properties("example: generate-from-packing" PROPERTIES DEPENDS "example: generate-default")
-  agglo_example_test(generate-bad-mixing-ratio agglo-generate ARGS --mixing-ratio 1.5 EXPECT_FAIL ERROR_TEXT --mixing-ratio)
+  agglo_example_test(generate-bad-mixing-ratio agglo-generate ARGS --mixing-ratio 1.5 EXPECT_FAIL
+    ERROR_TEXT "--mixing-ratio = 1.5 is invalid; valid range: [0, 1]")
   agglo_example_test(generate-bad-radii agglo-generate ARGS --large-radius 1e-4 EXPECT_FAIL ERROR_TEXT "--large-radius = 1e-04 is invalid; valid range: (--small-radius, inf)")
-  agglo_example_test(generate-bad-density agglo-generate ARGS --packing-density 0.8 EXPECT_FAIL ERROR_TEXT --packing-density)
-  agglo_example_test(generate-bad-kb agglo-generate ARGS --bond-radius-factor 0 EXPECT_FAIL ERROR_TEXT --bond-radius-factor)
-  agglo_example_test(generate-bad-binder agglo-generate ARGS --binder-ratio -1 EXPECT_FAIL ERROR_TEXT --binder-ratio)
-  agglo_example_test(generate-unknown-flag agglo-generate ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
-  agglo_example_test(generate-missing-file agglo-generate ARGS --packing /nonexistent.csv EXPECT_FAIL ERROR_TEXT nonexistent)
+  agglo_example_test(generate-bad-density agglo-generate ARGS --packing-density 0.8 EXPECT_FAIL
+    ERROR_TEXT "--packing-density = 0.8 is invalid; valid range: (0, 0.74)")
+  agglo_example_test(generate-bad-kb agglo-generate ARGS --bond-radius-factor 0 EXPECT_FAIL
+    ERROR_TEXT "--bond-radius-factor = 0 is invalid; valid range: (0, 1]")
+  agglo_example_test(generate-bad-binder agglo-generate ARGS --binder-ratio -1 EXPECT_FAIL
+    ERROR_TEXT "--binder-ratio = -1 is invalid; valid range: (0, inf)")
+  agglo_example_test(generate-unknown-flag agglo-generate ARGS --frobnicate EXPECT_FAIL
+    ERROR_TEXT "unknown option '--frobnicate' (see agglo-generate --help)")
+  agglo_example_test(generate-missing-file agglo-generate ARGS --packing /nonexistent.csv EXPECT_FAIL ERROR_TEXT "cannot open /nonexistent.csv")
   # A packing that did not converge is not written as if it had, unless asked for.
   agglo_example_test(generate-unconverged agglo-generate ARGS --max-iterations 0 EXPECT_FAIL
     ERROR_TEXT "the packing did not converge: after 0 iterations (--max-iterations 0) pairs overlap by up to")
@@ -76,11 +91,18 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(generate-fixed-radius agglo-generate
     ARGS --quiet --packing-scheme fixed-radius --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-fixed-radius
     FILES particles.csv bonds.csv JSON summary.json KEYS packing_scheme packing_outer_scale fba_converged)
-  agglo_example_test(generate-bad-scheme agglo-generate ARGS --packing-scheme shrinking EXPECT_FAIL ERROR_TEXT "not one of")
+  agglo_example_test(generate-bad-scheme agglo-generate ARGS --packing-scheme shrinking EXPECT_FAIL
+    ERROR_TEXT "--packing-scheme: 'shrinking' is not one of contracting, fixed-radius")
   agglo_example_test(generate-bad-contraction-rate agglo-generate ARGS --contraction-rate 0.5 EXPECT_FAIL
     ERROR_TEXT "--contraction-rate = 0.5 is invalid; valid range: [1, 1e+09]")
   agglo_example_test(generate-bad-nominal-density agglo-generate ARGS --initial-nominal-density 0.3 EXPECT_FAIL
     ERROR_TEXT "--initial-nominal-density = 0.3 is invalid")
+  # Sizes are refused before anything is allocated: beyond the 32-bit particle indices, and beyond this machine's
+  # memory (2e9 particles need about 2 TB).
+  agglo_example_test(generate-beyond-indices agglo-generate ARGS --agglomerate-radius 1 EXPECT_FAIL
+    ERROR_TEXT "--agglomerate-radius = 1 is invalid; valid range: (--large-radius, 0.474]: it asks for about 2.016e+10 particles")
+  agglo_example_test(generate-beyond-memory agglo-generate ARGS --agglomerate-radius 0.46 EXPECT_FAIL
+    ERROR_TEXT "--agglomerate-radius 0.46 (about 1.96e+09 particles) needs about")
   agglo_example_test(generate-packing-with-seed agglo-generate
     ARGS --packing ${CMAKE_CURRENT_SOURCE_DIR}/examples/data/small-overlap/particles.csv --seed 4 EXPECT_FAIL
     ERROR_TEXT "--seed does not apply with --packing")
@@ -122,13 +144,18 @@ if(AGGLO_BUILD_EXAMPLES)
     ARGS --quiet --mixing-ratio 1 --max-deformation 0.004 --wall-speed 0.2 --time-step stiffness --dt-fraction 0.8
          --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-stiffness-step
     FILES breakage.json JSON breakage.json KEYS time_step_rule mean_dt_s rayleigh_time_s energy_balance_error)
-  agglo_example_test(compress-bad-time-step agglo-compress ARGS --time-step adaptive EXPECT_FAIL ERROR_TEXT "not one of")
-  agglo_example_test(compress-bad-speed agglo-compress ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT --wall-speed)
-  agglo_example_test(compress-bad-deformation agglo-compress ARGS --max-deformation 2 EXPECT_FAIL ERROR_TEXT --max-deformation)
-  agglo_example_test(compress-bad-local-damping agglo-compress ARGS --local-damping 1 EXPECT_FAIL ERROR_TEXT --local-damping)
+  agglo_example_test(compress-bad-time-step agglo-compress ARGS --time-step adaptive EXPECT_FAIL
+    ERROR_TEXT "--time-step: 'adaptive' is not one of rayleigh, stiffness")
+  agglo_example_test(compress-bad-speed agglo-compress ARGS --wall-speed -1 EXPECT_FAIL
+    ERROR_TEXT "--wall-speed = -1 is invalid; valid range: (0, inf)")
+  agglo_example_test(compress-bad-deformation agglo-compress ARGS --max-deformation 2 EXPECT_FAIL
+    ERROR_TEXT "--max-deformation = 2 is invalid; valid range: (0, 1)")
+  agglo_example_test(compress-bad-local-damping agglo-compress ARGS --local-damping 1 EXPECT_FAIL
+    ERROR_TEXT "--local-damping = 1 is invalid; valid range: [0, 1)")
   agglo_example_test(compress-bad-chatter-step agglo-compress ARGS --rolling none --rolling-chatter-step 5 EXPECT_FAIL
     ERROR_TEXT "--rolling-chatter-step = 5 is invalid; valid range: 0 with --rolling none")
-  agglo_example_test(compress-bad-dt agglo-compress ARGS --dt-fraction 0 EXPECT_FAIL ERROR_TEXT --dt-fraction)
+  agglo_example_test(compress-bad-dt agglo-compress ARGS --dt-fraction 0 EXPECT_FAIL
+    ERROR_TEXT "--dt-fraction = 0 is invalid; valid range: (0, 1]")
   # The rolling cap and the chattering law exclude each other; the chatter and the 2020 switch belong to their laws.
   agglo_example_test(compress-chatter-and-cap agglo-compress ARGS --rolling-chatter --rolling-chatter-step 0.2 EXPECT_FAIL
     ERROR_TEXT "--rolling-chatter-step = 0.2 is invalid; valid range: 0 with --rolling-chatter")
@@ -140,14 +167,26 @@ if(AGGLO_BUILD_EXAMPLES)
     ARGS --quiet --mixing-ratio 1 --max-deformation 0.004 --wall-speed 0.2 --bond-failure musen-2020 --compressive-break
          --rolling-chatter --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-musen-2020
     FILES breakage.json JSON breakage.json KEYS bond_failure compressive_break rolling_chatter energy_balance_error)
-  agglo_example_test(compress-bad-restitution agglo-compress ARGS --restitution 1.5 EXPECT_FAIL ERROR_TEXT --restitution)
+  agglo_example_test(compress-bad-restitution agglo-compress ARGS --restitution 1.5 EXPECT_FAIL
+    ERROR_TEXT "--restitution = 1.5 is invalid; valid range: (0, 1]")
   agglo_example_test(compress-bad-poisson agglo-compress ARGS --binder-poisson 0.6 EXPECT_FAIL ERROR_TEXT "--binder-poisson (binder) = 0.6")
-  agglo_example_test(compress-bad-choice agglo-compress ARGS --rolling sideways EXPECT_FAIL ERROR_TEXT "not one of")
-  agglo_example_test(compress-unknown-flag agglo-compress ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
-  agglo_example_test(compress-missing-input agglo-compress ARGS --in /nonexistent EXPECT_FAIL ERROR_TEXT nonexistent)
+  agglo_example_test(compress-bad-choice agglo-compress ARGS --rolling sideways EXPECT_FAIL
+    ERROR_TEXT "--rolling: 'sideways' is not one of constant, spring-dashpot, none")
+  agglo_example_test(compress-unknown-flag agglo-compress ARGS --frobnicate EXPECT_FAIL
+    ERROR_TEXT "unknown option '--frobnicate' (see agglo-compress --help)")
+  agglo_example_test(compress-missing-input agglo-compress ARGS --in /nonexistent EXPECT_FAIL ERROR_TEXT "cannot open /nonexistent/particles.csv")
   agglo_example_test(compress-in-duplicate-bond agglo-compress
     ARGS --in ${CMAKE_CURRENT_SOURCE_DIR}/examples/data/duplicate-bond EXPECT_FAIL
     ERROR_TEXT "bonds.csv:4: bond 0-1 is listed twice (first at")
+  agglo_example_test(compress-in-overlapping agglo-compress
+    ARGS --in ${CMAKE_CURRENT_SOURCE_DIR}/examples/data/overlapping EXPECT_FAIL
+    ERROR_TEXT "particles.csv:2 and ${CMAKE_CURRENT_SOURCE_DIR}/examples/data/overlapping/particles.csv:3: particles 0 and 1 overlap by")
+  agglo_example_test(compress-in-fractional-index agglo-compress
+    ARGS --in ${CMAKE_CURRENT_SOURCE_DIR}/examples/data/fractional-index EXPECT_FAIL
+    ERROR_TEXT "bonds.csv:3: column 'i': particle index 0.5 is not an integer")
+  agglo_example_test(compress-in-long-bond agglo-compress
+    ARGS --in ${CMAKE_CURRENT_SOURCE_DIR}/examples/data/long-bond EXPECT_FAIL
+    ERROR_TEXT "bonds.csv:3: bond 1-2 spans a surface gap of 0.007 m, more than 5 times the larger radius")
   agglo_example_test(compress-in-with-mixing-ratio agglo-compress
     ARGS --in ${CMAKE_CURRENT_SOURCE_DIR}/examples/data/small-overlap --mixing-ratio 7 EXPECT_FAIL
     ERROR_TEXT "--mixing-ratio does not apply with --in")
@@ -164,7 +203,8 @@ if(AGGLO_BUILD_EXAMPLES)
 
   agglo_example_test(verify-bonds agglo-verify ARGS --quiet --only bonds --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/verify-bonds
     FILES verification.json)
-  agglo_example_test(verify-unknown-flag agglo-verify ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
+  agglo_example_test(verify-unknown-flag agglo-verify ARGS --frobnicate EXPECT_FAIL
+    ERROR_TEXT "unknown option '--frobnicate' (see agglo-verify --help)")
   agglo_example_test(verify-unknown-group agglo-verify ARGS --only foo EXPECT_FAIL
     ERROR_TEXT "--only: 'foo' is not one of chung_ooi, bonds, integrator, stability, stress, work_precision, compression")
 endif()
@@ -184,3 +224,14 @@ foreach(source IN LISTS agglo_compile_fail)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/run_compile_fail.cmake)
 endforeach()
 include(${CMAKE_CURRENT_SOURCE_DIR}/study.cmake)
+
+# docs/checked-inputs.md is the table of the refusals above, so that it cannot drift from what is tested.
+get_property(agglo_checked_inputs GLOBAL PROPERTY agglo_checked_inputs)
+if(agglo_checked_inputs)
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/checked_inputs_header.md checked_inputs_text)
+  string(REPLACE ";" "\n" rows "${agglo_checked_inputs}")
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/checked-inputs.md "${checked_inputs_text}${rows}\n")
+  add_test(NAME "docs: checked-inputs.md is the table of the refusals the tests check"
+    COMMAND ${CMAKE_COMMAND} -DGENERATED=${CMAKE_CURRENT_BINARY_DIR}/checked-inputs.md
+            -DCOMMITTED=${PROJECT_SOURCE_DIR}/docs/checked-inputs.md -P ${CMAKE_CURRENT_SOURCE_DIR}/check_generated_doc.cmake)
+endif()

@@ -42,22 +42,32 @@ if(AGGLO_BUILD_EXAMPLES)
     ARGS --fast --count 1 --agglomerate-radius 1.5e-3 --tensile-strength 5e6 --shear-strength 5e6 --wall-speed=0.5
          --rolling-chatter-step=3 --workers 1 --out ${study_out}/study-fast-given
     OUTPUT_TEXT "--fast: --rolling-chatter-step as given (not the preset's 2.5)" FILES results.csv)
-  agglo_example_test(study-bad-indices agglo-study ARGS --indices 5-2 EXPECT_FAIL ERROR_TEXT indices)
+  agglo_example_test(study-bad-indices agglo-study ARGS --indices 5-2 EXPECT_FAIL
+    ERROR_TEXT "--indices: \"5-2\": the range 5-2 is empty")
   agglo_example_test(study-indices-of-no-shard agglo-study ARGS --count 4 --indices 1 --shard 0 --shards 2 EXPECT_FAIL
     ERROR_TEXT "no agglomerate of shard")
   agglo_example_test(study-compare-one agglo-study ARGS --compare ${study_out}/study-tiny EXPECT_FAIL
     ERROR_TEXT "two folders")
-  agglo_example_test(study-bad-count agglo-study ARGS --count 0 EXPECT_FAIL ERROR_TEXT "--count = 0")
+  agglo_example_test(study-bad-count agglo-study ARGS --count 0 EXPECT_FAIL ERROR_TEXT "--count = 0 is invalid; valid range: [1, inf)")
+  # Refused before the plan is built: a trillion agglomerates need about a petabyte for their records alone.
+  agglo_example_test(study-count-beyond-memory agglo-study ARGS --count 1000000000000 EXPECT_FAIL
+    ERROR_TEXT "--count 1000000000000 needs about")
+  agglo_example_test(study-agglomerate-beyond-memory agglo-study ARGS --agglomerate-radius 0.35 --workers 1 EXPECT_FAIL
+    ERROR_TEXT "--agglomerate-radius 0.35 (about 1.54e+09 particles) needs about")
   agglo_example_test(study-absurd-dt agglo-study ARGS --count 1 --agglomerate-radius 1.5e-3 --dt-fraction 1e-300
     --workers 1 --out ${study_out}/study-absurd-dt EXPECT_FAIL ERROR_TEXT "--dt-fraction: 1e-300 gives a step of")
   agglo_example_test(study-bad-checkpoint-interval agglo-study ARGS --checkpoint-interval -5 EXPECT_FAIL
     ERROR_TEXT "--checkpoint-interval = -5 is invalid; valid range: [0, inf)")
-  agglo_example_test(study-bad-shard agglo-study ARGS --shard 2 --shards 2 EXPECT_FAIL ERROR_TEXT shard)
-  agglo_example_test(study-bad-speed agglo-study ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT --wall-speed)
-  agglo_example_test(study-two-presets agglo-study ARGS --quick --fast EXPECT_FAIL ERROR_TEXT "choose one preset")
-  agglo_example_test(study-merge-nothing agglo-study ARGS --merge EXPECT_FAIL ERROR_TEXT "--merge needs")
-  agglo_example_test(study-merge-missing agglo-study ARGS --merge /nonexistent EXPECT_FAIL ERROR_TEXT nonexistent)
-  agglo_example_test(study-unknown-flag agglo-study ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
+  agglo_example_test(study-bad-shard agglo-study ARGS --shard 2 --shards 2 EXPECT_FAIL
+    ERROR_TEXT "--shard = 2 is invalid; valid range: [0, --shards) with --shards = 2")
+  agglo_example_test(study-bad-speed agglo-study ARGS --wall-speed -1 EXPECT_FAIL
+    ERROR_TEXT "--wall-speed = -1 is invalid; valid range: (0, inf)")
+  agglo_example_test(study-two-presets agglo-study ARGS --quick --fast EXPECT_FAIL ERROR_TEXT "--quick and --fast: choose one preset")
+  agglo_example_test(study-merge-nothing agglo-study ARGS --merge EXPECT_FAIL ERROR_TEXT "--merge needs at least one folder")
+  agglo_example_test(study-merge-missing agglo-study ARGS --merge /nonexistent EXPECT_FAIL
+    ERROR_TEXT "/nonexistent/study.json does not exist: not an agglo-study output folder")
+  agglo_example_test(study-unknown-flag agglo-study ARGS --frobnicate EXPECT_FAIL
+    ERROR_TEXT "unknown option '--frobnicate' (see agglo-study --help)")
 endif()
 
 if(AGGLO_BUILD_EXAMPLES AND AGGLO_STUDY_MPI AND MPIEXEC_EXECUTABLE)
@@ -96,7 +106,8 @@ if(AGGLO_BUILD_EXAMPLES AND AGGLO_STUDY_MPI AND MPIEXEC_EXECUTABLE)
   set_tests_properties("example: study-mpi-merge" PROPERTIES
     DEPENDS "example: study-tiny;example: study-shard-0;example: study-shard-1")
   # Errors end every rank: bad input (every rank alike), a folder rank 0 cannot use, a record a rank cannot write.
-  agglo_mpi_study_test(study-mpi-bad-speed ARGS --wall-speed -1 EXPECT_FAIL ERROR_TEXT --wall-speed)
+  agglo_mpi_study_test(study-mpi-bad-speed ARGS --wall-speed -1 EXPECT_FAIL
+    ERROR_TEXT "--wall-speed = -1 is invalid; valid range: (0, inf)")
   agglo_mpi_study_test(study-mpi-unknown-flag ARGS --frobnicate EXPECT_FAIL ERROR_TEXT "unknown option")
   agglo_mpi_study_test(study-mpi-bad-out ARGS ${study_tiny_mpi} --out /dev/null EXPECT_FAIL ERROR_TEXT /dev/null)
   agglo_mpi_study_test(study-mpi-write-fails ARGS ${study_tiny_mpi} --out ${study_out}/study-mpi-write-fails

@@ -81,6 +81,25 @@ TEST_CASE("invalid model parameters are named in the error") {
     CHECK(fails_on([](auto& p) { p.binder_ratio = -0.1; }, "binder_ratio"));
     CHECK(fails_on([](auto& p) { p.small_radius = -1.0; }, "small_radius"));
     CHECK(fails_on([](auto& p) { p.agglomerate_radius = std::nan(""); }, "agglomerate_radius"));
+    // 2e10 particles: refused at once, before the placement allocates anything.
+    CHECK(fails_on([](auto& p) { p.agglomerate_radius = 1.0; }, "agglomerate_radius"));
+}
+
+TEST_CASE("the expected particle count, by which sizes are refused, is the count the placement reaches") {
+    // One size: the placement stops at the first sphere beyond eta, so it holds floor(eta vol W / v) spheres.
+    for (double a : {0.0, 1.0}) {
+        agglo::agglomerate_params p;
+        p.mixing_ratio = a;
+        const auto agg = agglo::generate_agglomerate(p, 5);
+        CHECK(std::abs(static_cast<double>(agg.spheres.size()) - p.expected_particle_count()) <= 1.0);
+    }
+    // A mixture: the count is random. At a = 0.5 one in nine spheres is large, the sampled volumes have a
+    // coefficient of variation of 1.24, so about 1300 spheres give a count within 3.4 % (one SD); the mean of eight
+    // seeds lies within 1.2 %, and 4 % is beyond three SDs.
+    agglo::agglomerate_params p;
+    double total = 0.0;
+    for (std::uint64_t seed = 1; seed <= 8; ++seed) total += static_cast<double>(agglo::generate_agglomerate(p, seed).spheres.size());
+    CHECK(total / 8.0 == Approx(p.expected_particle_count()).epsilon(0.04));
 }
 
 TEST_CASE("coordination numbers of both force-biased schemes lie in their measured bands (a = 0, 0.5, 1)") {

@@ -67,6 +67,7 @@
 #include "agglo/integrate/stiffness_timestep.hpp"
 #include "agglo/integrate/timestep.hpp"
 #include "agglo/io/binary_archive.hpp"
+#include "agglo/io/checksum.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/walls/plane_wall.hpp"
 
@@ -377,16 +378,17 @@ public:
     [[nodiscard]] const compression_params& params() const noexcept { return params_; }
     [[nodiscard]] const contact_energy_totals& contact_energy() const noexcept { return energy_; }
 
-    // The whole state of the run as bytes (io/binary_archive.hpp). restore() on a run built from the same spheres,
-    // bonds and parameters continues exactly where this one was: the same samples, breaks and breakage, bit for bit.
+    // The whole state of the run as bytes (io/binary_archive.hpp), sealed by a checksum (io/checksum.hpp).
+    // restore() on a run built from the same spheres, bonds and parameters continues exactly where this one was: the
+    // same samples, breaks and breakage, bit for bit. Damaged bytes are an error before any value is used.
     [[nodiscard]] std::string checkpoint() const {
         io::binary_writer a;
         a(checkpoint_magic, static_cast<std::uint64_t>(state_.size()), static_cast<std::uint64_t>(broken_flag_.size()));
         archive_state(a, *const_cast<uniaxial_compression*>(this));
-        return a.bytes();
+        return io::seal(a.bytes());
     }
-    void restore(std::string_view bytes) {
-        io::binary_reader a(bytes);
+    void restore(std::string_view sealed) {
+        io::binary_reader a(io::unseal(sealed, "checkpoint"));
         std::uint64_t magic = 0, particles = 0, bonds = 0;
         a(magic, particles, bonds);
         if (magic != checkpoint_magic || particles != state_.size() || bonds != broken_flag_.size())
@@ -401,9 +403,9 @@ public:
     }
 
 private:
-    // "aglocpr3": version 3 since issue 15 changed the defaults (rolling cap, packing), so that an earlier checkpoint
-    // is not continued under another law.
-    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707233ULL ^ sizeof(history);
+    // "aglocpr4": version 3 since issue 15 changed the defaults (rolling cap, packing), so that an earlier checkpoint
+    // is not continued under another law; 4 since checkpoints carry a checksum.
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707234ULL ^ sizeof(history);
 
     // Positions, velocities and spins (forces are recomputed by every step), the walls, the bonds, the contact
     // histories of the touching pairs keyed by pair, the energy account and the record. The pair lists are rebuilt

@@ -14,6 +14,8 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <string_view>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -75,8 +77,9 @@ struct overlap_summary {
 // and the compression would blow the agglomerate apart before the walls touch it.
 inline constexpr double max_file_overlap_rel = 0.05;
 
-[[nodiscard]] inline sphere_packing load_particles_csv(const std::filesystem::path& path) {
-    const csv_table t = csv_table::load(path);
+// Reads the particles of a particles.csv held in `text`; `source` names it in errors (file:line).
+[[nodiscard]] inline sphere_packing parse_particles_csv(std::string_view text, const std::string& source) {
+    const csv_table t = csv_table::parse(text, source);
     const auto x = t.column("x"), y = t.column("y"), z = t.column("z"), r = t.column("radius");
     sphere_packing spheres;
     spheres.reserve(t.rows());
@@ -86,7 +89,7 @@ inline constexpr double max_file_overlap_rel = 0.05;
         if (!c.allFinite()) throw error(t.where(i) + ": non-finite position");
         spheres.push_back(c, r[i]);
     }
-    if (spheres.size() == 0) throw error(path.string() + ": no particles");
+    if (spheres.size() == 0) throw error(source + ": no particles");
     // Thrown at the first pair beyond the limit, so that a file of particles all at one point is refused at once.
     for_each_overlapping_pair(spheres, [&](std::uint32_t i, std::uint32_t j, double distance) {
         const double smaller = std::min(spheres.radii[i], spheres.radii[j]);
@@ -99,6 +102,10 @@ inline constexpr double max_file_overlap_rel = 0.05;
                                     t.where(i), t.where(j), i, j, rel * smaller, rel, max_file_overlap_rel));
     });
     return spheres;
+}
+
+[[nodiscard]] inline sphere_packing load_particles_csv(const std::filesystem::path& path) {
+    return parse_particles_csv(read_file(path), path.string());
 }
 
 inline void save_bonds_csv(const std::filesystem::path& path, const sphere_packing& spheres, const bond_set& bonds) {
@@ -117,10 +124,12 @@ inline void save_bonds_csv(const std::filesystem::path& path, const sphere_packi
 // neighbours, and the bond is a misread file (indices, units), like the 8 mm bond in an agglomerate of 0.5 mm spheres.
 inline constexpr double max_file_bond_gap_per_radius = 5.0;
 
-// Reads bonds for `spheres` (columns i, j, radius). Gap and volume are recomputed from the positions, so they
-// always agree with the geometry whatever tool wrote the file.
-[[nodiscard]] inline bond_set load_bonds_csv(const std::filesystem::path& path, const sphere_packing& spheres) {
-    const csv_table t = csv_table::load(path);
+// Reads the bonds for `spheres` of a bonds.csv held in `text` (columns i, j, radius); `source` names it in errors.
+// Gap and volume are recomputed from the positions, so they always agree with the geometry whatever tool wrote the
+// file.
+[[nodiscard]] inline bond_set parse_bonds_csv(std::string_view text, const std::string& source,
+                                              const sphere_packing& spheres) {
+    const csv_table t = csv_table::parse(text, source);
     const auto i = t.column("i"), j = t.column("j"), radius = t.column("radius");
     bond_set bonds;
     bonds.reserve(t.rows());
@@ -157,6 +166,10 @@ inline constexpr double max_file_bond_gap_per_radius = 5.0;
         bonds.push_back(b);
     }
     return bonds;
+}
+
+[[nodiscard]] inline bond_set load_bonds_csv(const std::filesystem::path& path, const sphere_packing& spheres) {
+    return parse_bonds_csv(read_file(path), path.string(), spheres);
 }
 
 inline void save_agglomerate_vtk(const std::filesystem::path& path, const sphere_packing& spheres,

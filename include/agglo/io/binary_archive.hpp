@@ -91,7 +91,8 @@ private:
         if constexpr (bitwise_archivable_v<T> && !requires(T& t) { t.serialize(std::declval<binary_reader&>()); }) {
             if (n > (bytes_.size() - position_) / sizeof(T)) need(bytes_.size());
             values.resize(static_cast<std::size_t>(n));
-            std::memcpy(static_cast<void*>(values.data()), bytes_.data() + position_, values.size() * sizeof(T));
+            // An empty vector's data() may be null, which memcpy may not be given even for no bytes.
+            if (n > 0) std::memcpy(static_cast<void*>(values.data()), bytes_.data() + position_, values.size() * sizeof(T));
             position_ += values.size() * sizeof(T);
         } else {
             if (n > bytes_.size() - position_) need(bytes_.size());

@@ -7,11 +7,13 @@
 #pragma once
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 
 #include "agglo/bonds/bond_set.hpp"
 #include "agglo/bonds/volume_calibration.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/particles.hpp"
 #include "agglo/core/random.hpp"
 #include "agglo/geometry/ball_domain.hpp"
 #include "agglo/packing/force_biased.hpp"
@@ -32,6 +34,16 @@ struct agglomerate_params {
     double bond_radius_factor = 0.4;    // k_b, (0, 1]
     force_biased_params packing{};      // overlap tolerance, iteration limit, ...
 
+    // Particle indices are 32-bit (cell lists, bonds, contacts); 2^31 keeps a margin for the pairs' arithmetic.
+    static constexpr double max_particles = 2147483648.0;
+
+    // The mean number of particles the placement reaches, eta vol W / E[v]: by Eq. (1) the number-weighted mean
+    // particle volume is 1 / (a / v1 + (1 - a) / v2).
+    [[nodiscard]] double expected_particle_count() const noexcept {
+        const double v1 = sphere_volume(large_radius), v2 = sphere_volume(small_radius);
+        return packing_density * sphere_volume(agglomerate_radius) * (mixing_ratio / v1 + (1.0 - mixing_ratio) / v2);
+    }
+
     void validate() const {
         require_positive("agglomerate_radius", agglomerate_radius);
         require_positive("small_radius", small_radius);
@@ -47,6 +59,18 @@ struct agglomerate_params {
         require_positive("binder_ratio", binder_ratio);
         require_left_open("bond_radius_factor", bond_radius_factor, 0.0, 1.0);
         agglo::validate(packing);
+        // Refused before anything is allocated: such a request would otherwise grow memory until the machine ends it.
+        if (!(expected_particle_count() <= max_particles)) {
+            // Rounded down to three digits, so that the bound shown is itself accepted.
+            const double exact = agglomerate_radius * std::cbrt(max_particles / expected_particle_count());
+            const double unit = std::pow(10.0, std::floor(std::log10(exact)) - 2.0);
+            const double largest = std::floor(exact / unit) * unit;
+            throw invalid_parameter("agglomerate_radius", agglomerate_radius,
+                                    "(large_radius, " + detail::format_number(largest) + "]: it asks for about " +
+                                        detail::format_number(std::round(expected_particle_count())) +
+                                        " particles at these radii, mixing ratio and density, more than the 2^31 an "
+                                        "agglomerate may hold");
+        }
         // The placement stops just below eta, so the first outer spheres must start above eta itself.
         if (packing.scheme == force_biased_scheme::contracting && !(packing.initial_nominal_density > packing_density))
             throw invalid_parameter("initial_nominal_density", packing.initial_nominal_density,

@@ -20,6 +20,7 @@
 #include "agglo/core/error.hpp"
 #include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/io/binary_archive.hpp"
+#include "agglo/io/checksum.hpp"
 #include "agglo/io/result_fields.hpp"
 #include "agglo/microstructure/stochastic_agglomerate.hpp"
 #include "agglo/study/study_plan.hpp"
@@ -78,7 +79,7 @@ std::optional<agglomerate_outcome> compress_agglomerate(const study_sample& samp
         std::uint64_t magic = 0, index = 0;
         std::vector<char> written_manifest, state;
         try {
-            io::binary_reader a(hooks.resume_from);
+            io::binary_reader a(io::unseal(hooks.resume_from, "it"));
             a(magic, index, written_manifest, generation_s, earlier_compression_s, state);
         } catch (const error& e) {
             throw study_mismatch(fmt::format("the checkpoint of agglomerate {} cannot be read: {}", sample.index, e.what()));
@@ -102,7 +103,7 @@ std::optional<agglomerate_outcome> compress_agglomerate(const study_sample& samp
         const std::string state = run.checkpoint();
         a(checkpoint_magic, sample.index, std::vector<char>(manifest.begin(), manifest.end()), generation_s,
           compression_s(), std::vector<char>(state.begin(), state.end()));
-        hooks.checkpoint(a.bytes());
+        hooks.checkpoint(io::seal(a.bytes()));
     };
 
     auto last_checkpoint = clock::now();

@@ -118,7 +118,11 @@ using curve_source = std::function<std::optional<study_curve>(std::uint64_t inde
         return *s;
     };
     study_record r;
-    r.index = static_cast<std::uint64_t>(number("index"));
+    const double index = number("index");
+    // Exact integers only: 2^53 bounds the integers a double holds, and the conversion of anything else is undefined.
+    if (!(index >= 0.0 && index <= 9007199254740992.0 && index == std::floor(index)))
+        throw error(fmt::format("{}: 'index' = {} is not an agglomerate index (an integer in [0, 2^53])", source, index));
+    r.index = static_cast<std::uint64_t>(index);
     const std::string seed = text_of("seed");
     const auto [end, ec] = std::from_chars(seed.data(), seed.data() + seed.size(), r.seed);
     if (ec != std::errc() || end != seed.data() + seed.size()) throw error(source + ": 'seed' is not an integer");

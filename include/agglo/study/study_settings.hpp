@@ -44,8 +44,9 @@ struct study_settings {
 
     void validate() const {
         if (count < 1) throw invalid_parameter("count", static_cast<double>(count), "[1, inf)");
+        // At a = 0, all small particles, the agglomerate is the largest of any a_i: its size bound holds for all.
         agglomerate_params p = microstructure;
-        p.mixing_ratio = 0.5;
+        p.mixing_ratio = 0.0;
         p.validate();
         compression.validate();
     }
