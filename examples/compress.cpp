@@ -4,12 +4,12 @@
 #include <agglo/experiments/uniaxial_compression.hpp>
 #include <agglo/io/binary_archive.hpp>
 #include <agglo/io/checksum.hpp>
-#include <agglo/io/agglomerate_files.hpp>
 #include <agglo/io/json.hpp>
-#include <agglo/io/result_fields.hpp>
 #include <agglo/io/plot.hpp>
 #include <agglo/io/vtk.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
+#include <agglo/model_io/agglomerate_files.hpp>
+#include <agglo/model_io/result_fields.hpp>
 
 #include <algorithm>
 #include <chrono>

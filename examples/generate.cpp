@@ -1,9 +1,9 @@
 // agglo-generate: one random agglomerate of the paper's stochastic microstructure model (section 2.1), or the bond
 // network of an existing packing (--packing). Writes particles.csv, bonds.csv, agglomerate.vtk and summary.json.
-#include <agglo/io/agglomerate_files.hpp>
 #include <agglo/io/json.hpp>
-#include <agglo/io/result_fields.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
+#include <agglo/model_io/agglomerate_files.hpp>
+#include <agglo/model_io/result_fields.hpp>
 
 #include <cstdio>
 #include <filesystem>

@@ -209,6 +209,13 @@ if(AGGLO_BUILD_EXAMPLES)
     ERROR_TEXT "--only: 'foo' is not one of chung_ooi, bonds, integrator, stability, stress, work_precision, compression")
 endif()
 
+# The floors of include/agglo: no header includes one above it or beside it (docs/design.md, "Floors").
+add_test(NAME "layering: no include goes up or sideways"
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+add_test(NAME "layering: an include that goes up is refused, naming it"
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/layering
+          -DLAYERING=${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake -P ${CMAKE_CURRENT_SOURCE_DIR}/layering_refuses.cmake)
+
 # Misuse must fail to compile with a readable message (tests/compile_fail/*.cpp name the message they expect).
 get_target_property(eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 get_target_property(nanoflann_includes nanoflann::nanoflann INTERFACE_INCLUDE_DIRECTORIES)

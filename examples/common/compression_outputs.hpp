@@ -16,7 +16,7 @@
 #include <agglo/io/csv.hpp>
 #include <agglo/io/json.hpp>
 #include <agglo/io/plot.hpp>
-#include <agglo/io/result_fields.hpp>
+#include <agglo/model_io/result_fields.hpp>
 #include <agglo/verification/compression_work_precision.hpp>
 
 namespace agglo::cli {

@@ -5,9 +5,9 @@
 #include <agglo/core/error.hpp>
 #include <agglo/core/particles.hpp>
 #include <agglo/core/random.hpp>
-#include <agglo/fragments/union_find.hpp>
 #include <agglo/geometry/bond_volume.hpp>
 #include <agglo/graph/minimum_spanning_tree.hpp>
+#include <agglo/graph/union_find.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -8,9 +8,9 @@
 #include <catch2/catch.hpp>
 
 #include <agglo/experiments/uniaxial_compression.hpp>
-#include <agglo/io/agglomerate_files.hpp>
 #include <agglo/io/checksum.hpp>
 #include <agglo/io/json.hpp>
+#include <agglo/model_io/agglomerate_files.hpp>
 #include <agglo/study/study_agglomerate.hpp>
 #include <agglo/study/study_merge.hpp>
 #include <agglo/study/study_runner.hpp>

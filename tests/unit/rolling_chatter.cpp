@@ -12,8 +12,8 @@
 #include <catch2/catch.hpp>
 
 #include <agglo/contact/kinematics.hpp>
-#include <agglo/contact/materials.hpp>
 #include <agglo/contact/rolling/constant_torque.hpp>
+#include <agglo/core/materials.hpp>
 #include <agglo/core/particles.hpp>
 #include <agglo/forces/midpoint_work.hpp>
 #include <agglo/forces/rolling_chatter_mean.hpp>

@@ -6,8 +6,8 @@
 
 #include <agglo/bonds/bond_state.hpp>
 #include <agglo/bonds/solid_bond.hpp>
-#include <agglo/contact/materials.hpp>
 #include <agglo/contact/presets.hpp>
+#include <agglo/core/materials.hpp>
 #include <agglo/core/particles.hpp>
 #include <agglo/forces/bond_forces.hpp>
 #include <agglo/forces/contact_forces.hpp>

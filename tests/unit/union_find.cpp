@@ -2,7 +2,7 @@
 
 #include <agglo/core/error.hpp>
 #include <agglo/core/random.hpp>
-#include <agglo/fragments/union_find.hpp>
+#include <agglo/graph/union_find.hpp>
 
 #include <cstdint>
 #include <queue>

@@ -31,8 +31,8 @@
 #include <type_traits>
 
 #include "agglo/contact/kinematics.hpp"
-#include "agglo/contact/materials.hpp"
 #include "agglo/contact/none.hpp"
+#include "agglo/core/materials.hpp"
 #include "agglo/core/vec.hpp"
 
 namespace agglo {

@@ -6,10 +6,9 @@
 
 #include <type_traits>
 
-namespace agglo {
+#include "agglo/core/no_history.hpp"
 
-// Per-contact history of a sub-law that keeps none.
-struct no_history {};
+namespace agglo {
 
 struct none {
     static constexpr bool needs_rotation = false;

@@ -36,9 +36,9 @@
 
 #include "agglo/contact/contact_law.hpp"
 #include "agglo/contact/kinematics.hpp"
-#include "agglo/contact/materials.hpp"
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/materials.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/midpoint_work.hpp"
 #include "agglo/spatial/pair_list.hpp"

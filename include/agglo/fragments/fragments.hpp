@@ -12,7 +12,7 @@
 
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/particles.hpp"
-#include "agglo/fragments/union_find.hpp"
+#include "agglo/graph/union_find.hpp"
 
 namespace agglo {
 

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "agglo/core/error.hpp"
-#include "agglo/fragments/union_find.hpp"
+#include "agglo/graph/union_find.hpp"
 
 namespace agglo {
 

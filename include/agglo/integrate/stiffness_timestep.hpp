@@ -35,9 +35,9 @@
 
 #include "agglo/bonds/bond_state.hpp"
 #include "agglo/bonds/solid_bond.hpp"
-#include "agglo/contact/materials.hpp"
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/materials.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/walls/plane_wall.hpp"

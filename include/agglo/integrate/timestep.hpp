@@ -22,8 +22,8 @@
 #include <numbers>
 #include <ranges>
 
-#include "agglo/contact/materials.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/materials.hpp"
 
 namespace agglo {
 

@@ -29,8 +29,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "agglo/contact/none.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/no_history.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/spatial/cell_list.hpp"
 

@@ -35,8 +35,8 @@
 #include <Eigen/Geometry>
 
 #include "agglo/contact/contact_law.hpp"
-#include "agglo/contact/materials.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/materials.hpp"
 #include "agglo/core/particles.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/contact_forces.hpp"

@@ -23,9 +23,9 @@
 #include <type_traits>
 #include <vector>
 
-#include "agglo/contact/materials.hpp"
-#include "agglo/contact/none.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/materials.hpp"
+#include "agglo/core/no_history.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/spatial/pair_list.hpp"
 

@@ -9,8 +9,8 @@
 #include <cmath>
 
 #include "agglo/contact/kinematics.hpp"
-#include "agglo/contact/materials.hpp"
 #include "agglo/contact/none.hpp"
+#include "agglo/core/materials.hpp"
 
 namespace agglo {
 

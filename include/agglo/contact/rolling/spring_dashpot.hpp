@@ -16,7 +16,7 @@
 #include <cmath>
 
 #include "agglo/contact/kinematics.hpp"
-#include "agglo/contact/materials.hpp"
+#include "agglo/core/materials.hpp"
 #include "agglo/core/vec.hpp"
 
 namespace agglo {
