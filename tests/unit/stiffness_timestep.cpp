@@ -65,7 +65,7 @@ struct cluster_run {
         agglo::pair_list<> pairs(1e-5);
         pairs.rebuild(s.positions(), s.radii());
         const agglo::wall_contact_list<> no_walls(1e-5);
-        return agglo::stiffness_time_step(s, bonds, law, pairs, {}, no_walls, materials);
+        return agglo::stiffness_time_step(s, agglo::hertz_mindlin{}, bonds, law, pairs, {}, no_walls, materials);
     }
 
     // Undamped elastic contacts (Hertz) and bonds from a small random stir and the initial overlaps; stable = the
@@ -152,10 +152,69 @@ TEST_CASE("stiffness step: a contact's stiffnesses are the derivatives of the He
     const agglo::pair_properties p = agglo::make_pair_properties(glass, glass, {});
     const double r = 1e-4, delta = 1e-7, h = 1e-11;
     const auto force = [&](double d) { return 4.0 / 3.0 * p.effective_youngs_modulus * std::sqrt(r) * std::pow(d, 1.5); };
-    const agglo::spring_stiffness k = agglo::hertz_mindlin_stiffness(p, r, delta);
+    agglo::contact_kinematics c;
+    c.effective_radius = r;
+    c.overlap = delta;
+    const agglo::spring_stiffness k = agglo::musen_hertz_mindlin{}.stiffness(c, p);
     CHECK(k.normal == Approx((force(delta + h) - force(delta - h)) / (2 * h)).epsilon(1e-7));
     CHECK(k.shear == Approx(8.0 * p.effective_shear_modulus * std::sqrt(r * delta)).epsilon(1e-12));
     CHECK(k.bending == 0.0);
+}
+
+namespace {
+
+// A user's normal sub-law, a linear spring of stiffness k_n: the rule must step it by k_n, not by Hertz.
+struct linear_spring_normal {
+    static constexpr bool needs_rotation = false;
+    using history_type = agglo::no_history;
+    static constexpr double range_extension = 0.0;
+    double stiffness = 2e4;  // N/m
+
+    [[nodiscard]] agglo::normal_response evaluate(const agglo::contact_kinematics& k,
+                                                  const agglo::pair_properties&) const noexcept {
+        agglo::normal_response r;
+        r.stiffness = stiffness;
+        r.force = stiffness * k.overlap;
+        r.energy = 0.5 * r.force * k.overlap;
+        return r;
+    }
+};
+using linear_spring_law = agglo::contact_law<linear_spring_normal>;
+
+}  // namespace
+
+TEST_CASE("stiffness step: a user's contact law is stepped by its own springs, between particles and on walls") {
+    // Two spheres overlapping by 1 um along x, and the first on a wall below it: with a linear spring and no
+    // tangential sub-law, K_x of either sphere is k_n (the shear and rotational sums are zero), so the step is
+    // sqrt(m / k_n). Hertz at that overlap would be 2 E* sqrt(R* delta) = 1.4e6 N/m, 70 times stiffer: a step
+    // 8.4 times shorter.
+    agglo::sphere_packing two;
+    const double r = 1e-3, overlap = 1e-6;
+    two.push_back(agglo::vec3(0, 0, 0), r);
+    two.push_back(agglo::vec3(2 * r - overlap, 0, 0), r);
+    const agglo::particle_state<true> s(two, glass.density);
+    const double m = 1.0 / s.inverse_masses()[0];
+    const agglo::material_table materials(glass, {});
+    agglo::pair_list<> pairs(1e-5);
+    pairs.rebuild(s.positions(), s.radii());
+    const agglo::wall_contact_list<> no_walls(1e-5);
+    const agglo::bond_state no_bonds;
+    const linear_spring_law law;
+    const double step = agglo::stiffness_time_step(s, law, no_bonds, agglo::solid_bond{}, pairs, {}, no_walls, materials);
+    CHECK(step == Approx(std::sqrt(m / law.normal.stiffness)).epsilon(1e-12));
+    const double hertz = agglo::stiffness_time_step(s, agglo::hertz_elastic{}, no_bonds, agglo::solid_bond{}, pairs, {},
+                                                    no_walls, materials);
+    CHECK(hertz == Approx(step * std::sqrt(law.normal.stiffness / (2.0 * materials(0, 0).effective_youngs_modulus *
+                                                                    std::sqrt(0.5 * r * overlap))))
+                       .epsilon(1e-12));
+
+    // A wall at x = -r + delta under the first sphere, pushing along +x: K_x of that sphere doubles.
+    const std::vector<agglo::plane_wall> walls{agglo::plane_wall(agglo::vec3(-r + overlap, 0, 0), agglo::vec3::UnitX())};
+    agglo::wall_contact_list<> on_walls(1e-5);
+    on_walls.rebuild(s.positions(), s.radii(), std::span<const agglo::plane_wall>(walls));
+    const double with_wall = agglo::stiffness_time_step(s, law, no_bonds, agglo::solid_bond{}, pairs,
+                                                        std::span<const agglo::plane_wall>(walls), on_walls, materials);
+    CHECK(with_wall == Approx(std::sqrt(m / (2.0 * law.normal.stiffness))).epsilon(1e-12));
 }
 
 TEST_CASE("stiffness step: below the measured stability limit of bonded clusters, with contacts, and not far below") {

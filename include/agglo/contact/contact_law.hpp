@@ -215,6 +215,17 @@ struct contact_law {
         return out;
     }
 
+    // The contact's tangent stiffnesses at k.overlap > 0, for the stiffness-based time step: the normal sub-law's
+    // S_n and the tangential sub-law's (zero without one). Rolling springs and dashpots are left out, as
+    // integrate/stiffness_timestep.hpp explains. Reads k.overlap and k.effective_radius, and what the sub-laws read.
+    [[nodiscard]] spring_stiffness stiffness(const contact_kinematics& k, const pair_properties& p) const noexcept {
+        const normal_response normal_part = normal.evaluate(k, p);
+        spring_stiffness out;
+        out.normal = normal_part.stiffness;
+        if constexpr (!is_none_v<Tangential>) out.shear = tangential.stiffness(k, p, normal_part);
+        return out;
+    }
+
     // Elastic energy (J) that a contact's tangential and rolling springs hold in `h`. A contact that separates has
     // its history reset; the drivers book this energy as dissipated then, which is where the springs' energy goes in
     // the continuous model (their stiffness falls to zero with the overlap).

@@ -107,6 +107,15 @@ struct normal_response {
     double energy = 0.0;          // elastic energy stored, J
 };
 
+// The tangent stiffnesses of a spring between two bodies, what a law answers for the stiffness-based time step
+// (integrate/stiffness_timestep.hpp).
+struct spring_stiffness {
+    double normal = 0.0;   // k_n, N/m
+    double shear = 0.0;    // k_t, N/m
+    double bending = 0.0;  // k_bend, N m/rad
+    double torsion = 0.0;  // k_twist, N m/rad
+};
+
 // What the tangential stage receives from the composer.
 // Which normal force sets the Coulomb limit: the elastic one (MUSEN) or elastic + damping (LAMMPS).
 enum class coulomb_limit { elastic, total };

@@ -529,7 +529,7 @@ private:
     // the arriving wall sink into the top sphere. Nor does it exceed the rolling cap's time (rolling_chatter_step).
     static constexpr std::uint64_t stiffness_interval = 10;
     void update_time_step() {
-        const double springs = stiffness_time_step(state_, bonds_, bond_law_, pairs_,
+        const double springs = stiffness_time_step(state_, law_, bonds_, bond_law_, pairs_,
                                                    std::span<const plane_wall>(walls_), wall_contacts_, materials_,
                                                    stiffness_);
         double fastest = 0.0;

@@ -13,11 +13,12 @@
 // the shear-rotation coupling, the per-axis sums are the heuristic of PFC and Yade; tests compare the rule with the
 // measured limit of bonded clusters (verification/stability.hpp).
 //
-// The springs: a solid bond's four stiffnesses (bonds/solid_bond.hpp); a Hertz-Mindlin contact's tangent stiffnesses
-// at its present overlap delta, S_n = 2 E* a and S_t = 8 G* a with a = sqrt(R* delta) (the contact laws'
-// own); a wall contact likewise, on the particle alone. A rolling spring (spring_dashpot_rolling:
-// k_r = 2.25 mu_r^2 R*^2 S_n) is left out: with the paper's mu_r = 0.05 it is below 1e-2 of k_t l^2. Dashpots are left
-// out too: a damping ratio zeta lowers the limit by sqrt(1 + zeta^2) - zeta (0.82 at the paper's restitution 0.5),
+// The springs are the laws' own: a bond's four stiffnesses from its law (bond_law.stiffness(radius, reference
+// length), bonds/solid_bond.hpp), a contact's tangent stiffnesses at its present overlap from its contact law
+// (law.stiffness(kinematics, properties), contact/contact_law.hpp: for Hertz-Mindlin S_n = 2 E* a and S_t = 8 G* a
+// with a = sqrt(R* delta)), a wall contact likewise, on the particle alone. So a user's law is stepped by its own
+// springs. A rolling spring (spring_dashpot_rolling: k_r = 2.25 mu_r^2 R*^2 S_n) is left out: with the paper's
+// mu_r = 0.05 it is below 1e-2 of k_t l^2. Dashpots are left out too: a damping ratio zeta lowers the limit by sqrt(1 + zeta^2) - zeta (0.82 at the paper's restitution 0.5),
 // which the fraction the user takes of dt_stiffness must cover (Yade's default fraction is 0.8).
 // The step follows the overlaps, so a caller recomputes it as the load changes; it is +inf where nothing touches.
 // A contact that forms between two evaluations has no stiffness in the last one, so a caller also keeps the step
@@ -28,13 +29,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <limits>
 #include <span>
 #include <vector>
 
-#include "agglo/bonds/bond_state.hpp"
-#include "agglo/bonds/solid_bond.hpp"
+#include "agglo/contact/kinematics.hpp"
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/materials.hpp"
@@ -44,19 +45,18 @@
 
 namespace agglo {
 
-struct spring_stiffness {
-    double normal = 0.0;   // k_n, N/m
-    double shear = 0.0;    // k_t, N/m
-    double bending = 0.0;  // k_bend, N m/rad
-    double torsion = 0.0;  // k_twist, N m/rad
+// What the rule asks of the laws, so that a law that cannot answer is named at once.
+template <class Law>
+concept contact_law_with_stiffness = requires(const Law& law, const contact_kinematics& k, const pair_properties& p) {
+    { law.stiffness(k, p) } -> std::convertible_to<spring_stiffness>;
 };
-
-// A Hertz-Mindlin contact's tangent stiffnesses at overlap delta (m) > 0.
-[[nodiscard]] inline spring_stiffness hertz_mindlin_stiffness(const pair_properties& p, double effective_radius,
-                                                              double overlap) noexcept {
-    const double contact_radius = std::sqrt(effective_radius * overlap);
-    return {2.0 * p.effective_youngs_modulus * contact_radius, 8.0 * p.effective_shear_modulus * contact_radius};
-}
+template <class BondLaw>
+concept bond_law_with_stiffness = requires(const BondLaw& law, double radius, double length) {
+    { law.stiffness(radius, length).normal } -> std::convertible_to<double>;
+    { law.stiffness(radius, length).shear } -> std::convertible_to<double>;
+    { law.stiffness(radius, length).bending } -> std::convertible_to<double>;
+    { law.stiffness(radius, length).torsion } -> std::convertible_to<double>;
+};
 
 class global_stiffness {
 public:
@@ -110,16 +110,25 @@ private:
     std::vector<vec3> translation_, rotation_;  // K_x, N/m, and K_rot,x, N m/rad, per particle
 };
 
-// dt_stiffness of a bonded packing now: its intact bonds, its touching particle pairs (those a pair_list holds with
-// overlap > 0) and its wall contacts. Every pair uses the properties of materials(0, 0) and every wall contact
-// materials(0, wall.material()) unless `material_ids` gives each particle's material. `k` is the workspace, reused
-// by a caller that evaluates the step often (no allocation once it has the particle count).
-template <class S, class History>
-[[nodiscard]] double stiffness_time_step(const S& state, const bond_state& bonds, const solid_bond& bond_law,
+// dt_stiffness of a bonded packing now: its intact bonds (`bonds`: size(), first(b), second(b), radius(b),
+// reference_length(b), as bond_state has them), its touching particle pairs (those a pair_list holds with
+// overlap > 0) and its wall contacts, under `law` for contacts and `bond_law` for bonds. Every pair uses the
+// properties of materials(0, 0) and every wall contact materials(0, wall.material()) unless `material_ids` gives each
+// particle's material. `k` is the workspace, reused by a caller that evaluates the step often (no allocation once it
+// has the particle count).
+template <class S, class Law, class Bonds, class BondLaw, class History>
+[[nodiscard]] double stiffness_time_step(const S& state, const Law& law, const Bonds& bonds, const BondLaw& bond_law,
                                          const pair_list<History>& pairs, std::span<const plane_wall> walls,
                                          const wall_contact_list<History>& wall_contacts,
                                          const material_table& materials, global_stiffness& k,
                                          std::span<const material_id> material_ids = {}) {
+    static_assert(contact_law_with_stiffness<Law>,
+                  "agglo::stiffness_time_step: the contact law must answer law.stiffness(const contact_kinematics&, "
+                  "const pair_properties&) with a spring_stiffness (agglo::contact_law does, from its normal and "
+                  "tangential sub-laws); without it use time_step_rule::rayleigh");
+    static_assert(bond_law_with_stiffness<BondLaw>,
+                  "agglo::stiffness_time_step: the bond law must answer bond_law.stiffness(radius, reference_length) "
+                  "with members normal, shear, bending and torsion (agglo::solid_bond does)");
     const auto x = state.positions();
     const auto r = state.radii();
     const std::size_t n = std::ranges::size(x);
@@ -133,7 +142,7 @@ template <class S, class History>
         const vec3 d = vec3(x[j]) - vec3(x[i]);
         const double length = d.norm();
         if (!(length > 0.0)) continue;
-        const bond_stiffness s = bond_law.stiffness(bonds.radius(b), bonds.reference_length(b));
+        const auto s = bond_law.stiffness(bonds.radius(b), bonds.reference_length(b));
         k.add(i, j, d / length, {s.normal, s.shear, s.bending, s.torsion}, r[i], r[j]);
     }
     for (std::size_t p = 0; p < pairs.size(); ++p) {
@@ -142,30 +151,35 @@ template <class S, class History>
         // Most listed pairs are near, not touching: they cost a squared distance, no square root.
         const double reach = r[i] + r[j], length2 = d.squaredNorm();
         if (!(length2 < reach * reach) || !(length2 > 0.0)) continue;
-        const double length = std::sqrt(length2), overlap = reach - length;
-        const double effective_radius = r[i] * r[j] / (r[i] + r[j]);
-        k.add(i, j, d / length,
-              hertz_mindlin_stiffness(materials(material_of(i), material_of(j)), effective_radius, overlap), r[i],
-              r[j]);
+        const double length = std::sqrt(length2);
+        contact_kinematics c;
+        c.normal = d / length;
+        c.overlap = reach - length;
+        c.effective_radius = r[i] * r[j] / (r[i] + r[j]);
+        c.radius_i = c.lever_i = r[i];
+        c.radius_j = c.lever_j = r[j];
+        k.add(i, j, c.normal, law.stiffness(c, materials(material_of(i), material_of(j))), r[i], r[j]);
     }
     for (std::size_t w = 0; w < wall_contacts.wall_count() && w < walls.size(); ++w)
         for (const std::uint32_t i : wall_contacts.particles(w)) {
-            const double overlap = r[i] - walls[w].signed_distance(vec3(x[i]));
-            if (!(overlap > 0.0)) continue;
-            k.add(i, walls[w].normal(),
-                  hertz_mindlin_stiffness(materials(material_of(i), walls[w].material()), r[i], overlap), r[i]);
+            contact_kinematics c;
+            c.overlap = r[i] - walls[w].signed_distance(vec3(x[i]));
+            if (!(c.overlap > 0.0)) continue;
+            c.normal = walls[w].normal();
+            c.effective_radius = c.radius_i = c.lever_i = r[i];
+            k.add(i, c.normal, law.stiffness(c, materials(material_of(i), walls[w].material())), r[i]);
         }
     return k.step(state);
 }
 
-template <class S, class History>
-[[nodiscard]] double stiffness_time_step(const S& state, const bond_state& bonds, const solid_bond& bond_law,
+template <class S, class Law, class Bonds, class BondLaw, class History>
+[[nodiscard]] double stiffness_time_step(const S& state, const Law& law, const Bonds& bonds, const BondLaw& bond_law,
                                          const pair_list<History>& pairs, std::span<const plane_wall> walls,
                                          const wall_contact_list<History>& wall_contacts,
                                          const material_table& materials,
                                          std::span<const material_id> material_ids = {}) {
     global_stiffness k;
-    return stiffness_time_step(state, bonds, bond_law, pairs, walls, wall_contacts, materials, k, material_ids);
+    return stiffness_time_step(state, law, bonds, bond_law, pairs, walls, wall_contacts, materials, k, material_ids);
 }
 
 }  // namespace agglo

@@ -326,7 +326,7 @@ inline bool preload_stable(const preload_setup& p, double factor) {
         pair_list<> pairs(1e-5);
         const wall_contact_list<> no_walls(1e-5);
         const double stiffness_step =
-            stiffness_time_step(s, bonds, law, pairs, {}, no_walls, material_table(glass, {}));
+            stiffness_time_step(s, hertz_mindlin{}, bonds, law, pairs, {}, no_walls, material_table(glass, {}));
         report.add(evaluate({"stability.stiffness_step_below_cluster_limit",
                              {{"particles", 20.0}, {"bonds", static_cast<double>(c.pairs.size())}},
                              stiffness_step,
