@@ -38,6 +38,7 @@
 
 #include <fmt/format.h>
 
+#include <agglo/core/progress.hpp>
 #include <agglo/study/study_runner.hpp>
 
 #include "cpus.hpp"
@@ -144,6 +145,7 @@ inline constexpr int message_tag = 0x5354;  // "ST"
 struct counts {
     std::uint64_t computed = 0, resumed = 0, failed = 0, running = 0;
     double partial = 0.0;  // sum of the running agglomerates' fractions done
+    double carried = 0.0;  // sum over the agglomerates begun here of the fractions earlier sessions did
 };
 static_assert(std::is_trivially_copyable_v<counts>);
 
@@ -220,6 +222,7 @@ public:
         start_ = clock::now();
         threads_ = std::min<std::size_t>(plan_.workers, plan_.pending.size());
         fraction_ = std::make_unique<std::atomic<double>[]>(std::max<std::size_t>(threads_, 1));
+        carried_ = std::make_unique<std::atomic<double>[]>(std::max<std::size_t>(threads_, 1));
         for (std::size_t t = 0; t < threads_; ++t) fraction_[t] = -1.0;
         workers_left_ = threads_;
         std::vector<std::thread> pool;
@@ -258,11 +261,16 @@ private:
                 one.only.clear();
                 one.workers = 1;
                 one.progress_interval_s = 1.0;
-                one.on_progress = [this, slot](const study::study_progress& p) { fraction_[slot] = p.fraction; };
+                one.on_progress = [this, slot](const study::study_progress& p) {
+                    fraction_[slot] = p.fraction;
+                    carried_[slot] = p.carried_fraction;
+                };
                 if (options_.on_message) one.on_message = [this](const std::string& line) { say(line); };
                 one.stop_requested = [this] { return stop_.load(); };
                 fraction_[slot] = 0.0;
+                carried_[slot] = 0.0;
                 const study::run_summary s = study::run_study(settings_, one);
+                carried_done_ += carried_[slot].load();
                 fraction_[slot] = -1.0;
                 computed_ += s.computed;
                 resumed_ += s.resumed;
@@ -321,10 +329,12 @@ private:
         c.computed = computed_;
         c.resumed = resumed_;
         c.failed = failed_;
+        c.carried = carried_done_;
         for (std::size_t t = 0; t < threads_; ++t)
             if (const double f = fraction_[t]; f >= 0.0) {
                 ++c.running;
                 c.partial += f;
+                c.carried += carried_[t];
             }
         return c;
     }
@@ -351,6 +361,7 @@ private:
                 sum.failed += c.failed;
                 sum.running += c.running;
                 sum.partial += c.partial;
+                sum.carried += c.carried;
             }
             return sum;
         };
@@ -368,7 +379,10 @@ private:
                              : std::min(1.0, (static_cast<double>(sum.computed) + sum.partial) /
                                                  static_cast<double>(plan_.pending.size()));
             p.elapsed_s = seconds_since(start_);
-            p.eta_s = p.fraction > 0.0 ? p.elapsed_s * (1.0 - p.fraction) / p.fraction : 0.0;
+            // At this session's rate, as a serial run reckons it (core/progress.hpp): the fractions that resumed
+            // checkpoints brought were not done in this session's time.
+            p.carried_fraction = plan_.pending.empty() ? 0.0 : sum.carried / static_cast<double>(plan_.pending.size());
+            p.eta_s = remaining_seconds(p.carried_fraction, p.fraction, p.elapsed_s).value_or(0.0);
             options_.on_progress(p);
         };
         auto last_report = clock::now();
@@ -483,6 +497,8 @@ private:
     std::atomic<bool> stop_{false};
     std::atomic<std::uint64_t> computed_{0}, resumed_{0}, failed_{0};
     std::unique_ptr<std::atomic<double>[]> fraction_;  // each worker's running agglomerate's fraction; < 0: idle
+    std::unique_ptr<std::atomic<double>[]> carried_;   // of that fraction, what its checkpoint brought
+    std::atomic<double> carried_done_{0.0};            // the same for the agglomerates finished here
 };
 
 }  // namespace agglo::mpi_study

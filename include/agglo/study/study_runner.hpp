@@ -46,6 +46,7 @@ struct study_progress {
     std::size_t failed = 0;           // of those finished in this session, with an error
     std::size_t running = 0;
     double fraction = 0.0;            // of this session's work, [0, 1]: finished plus the running ones' fractions
+    double carried_fraction = 0.0;    // of `fraction`, what earlier sessions did (resumed checkpoints)
     double elapsed_s = 0.0;
     double eta_s = 0.0;               // at this session's rate, resumed compressions' earlier work left out
                                       // (core/progress.hpp); 0 until there is a rate
@@ -227,8 +228,8 @@ inline void claim_folder(const std::filesystem::path& out, const study_settings&
         p.fraction = pending.empty() ? 1.0 : std::min(1.0, (static_cast<double>(computed) + partial) /
                                                                static_cast<double>(pending.size()));
         p.elapsed_s = std::chrono::duration<double>(clock::now() - start).count();
-        const double carried_fraction = pending.empty() ? 0.0 : carried / static_cast<double>(pending.size());
-        p.eta_s = remaining_seconds(carried_fraction, p.fraction, p.elapsed_s).value_or(0.0);
+        p.carried_fraction = pending.empty() ? 0.0 : carried / static_cast<double>(pending.size());
+        p.eta_s = remaining_seconds(p.carried_fraction, p.fraction, p.elapsed_s).value_or(0.0);
         options.on_progress(p);
     };
     {
