@@ -19,7 +19,8 @@
 //                                              const tangential_input&, history_type&, double dt) const
 //     Rolling:    rolling_response evaluate(const contact_kinematics&, const pair_properties&,
 //                                           const normal_response&, history_type&, double dt) const
-// (hertz.hpp is the shortest example). The critical friction force handed to the tangential stage is
+// (hertz.hpp is the shortest example; sublaw_concepts.hpp states the contract, and the composer refuses a sub-law
+// that breaks it by naming the slot). The critical friction force handed to the tangential stage is
 // mu |F_n| with F_n the elastic normal force, or the total one (elastic + damping, clamped if asked) where the
 // tangential sub-law has a member `limit` set to coulomb_limit::total (tangential/mindlin.hpp says why); the
 // tangential force acts at the contact point, giving torques -l_i n x F_t on i and -l_j n x F_t on j.
@@ -32,6 +33,7 @@
 
 #include "agglo/contact/kinematics.hpp"
 #include "agglo/contact/none.hpp"
+#include "agglo/contact/sublaw_concepts.hpp"
 #include "agglo/core/materials.hpp"
 #include "agglo/core/vec.hpp"
 
@@ -114,6 +116,26 @@ struct contact_law {
     static_assert(!is_none_v<Normal>,
                   "agglo::contact_law: the Normal slot needs a normal force law such as agglo::hertz_normal; every "
                   "other stage is derived from the normal force");
+    // The slots' contracts (sublaw_concepts.hpp), checked first so that a malformed sub-law is named.
+    static_assert(sublaw_traits<Normal> && sublaw_traits<Damping> && sublaw_traits<Tangential> &&
+                      sublaw_traits<Rolling>,
+                  "agglo::contact_law: every sub-law must declare the static traits needs_rotation (bool), "
+                  "history_type (a type) and range_extension (double, m); see 'Writing a sub-law' above");
+    static_assert(normal_sublaw<Normal>,
+                  "agglo::contact_law: the Normal sub-law must have normal_response evaluate(const "
+                  "contact_kinematics&, const pair_properties&) const");
+    static_assert(is_none_v<Damping> || damping_sublaw<Damping>,
+                  "agglo::contact_law: the Damping sub-law must have double evaluate(const contact_kinematics&, "
+                  "const pair_properties&, double stiffness) const, the dashpot coefficient in N s/m");
+    static_assert(is_none_v<Tangential> || tangential_sublaw<Tangential>,
+                  "agglo::contact_law: the Tangential sub-law must have double stiffness(const contact_kinematics&, "
+                  "const pair_properties&, const normal_response&) const and tangential_response evaluate(const "
+                  "contact_kinematics&, const pair_properties&, const tangential_input&, history_type&, double dt) "
+                  "const");
+    static_assert(is_none_v<Rolling> || rolling_sublaw<Rolling>,
+                  "agglo::contact_law: the Rolling sub-law must have rolling_response evaluate(const "
+                  "contact_kinematics&, const pair_properties&, const normal_response&, history_type&, double dt) "
+                  "const");
 
     [[no_unique_address]] detail::slot_t<0, Normal> normal{};
     [[no_unique_address]] detail::slot_t<1, Damping> damping{};
