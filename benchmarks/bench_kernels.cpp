@@ -1,0 +1,145 @@
+// ns per item of the kernels that bench_contacts (contact laws, per sub-law) and bench_bonds (the bond law) leave
+// out, on the paper's default agglomerate (a = 0.5, seed 1, generated here, so no data file is needed), so that a
+// regression in any one shows at once:
+//   cell_list_build    cell_list::build over the particles, 2 r_max cells            ns per particle
+//   pair_list_rebuild  pair_list::rebuild (cell sweep, candidate pairs within skin)    ns per particle
+//   pair_list_update   pair_list::update when nothing moved (the per-step check)       ns per particle
+//   wall_contacts      accumulate_wall_forces of the full law on the particles pressed 0.1 mm into two walls,
+//                      list update included                                            ns per wall contact
+//   leapfrog_step      one leapfrog step of a rotational state with no forces          ns per particle
+// Each is the median of the repeats, with the minimum beside it; DIR/bench_kernels.csv holds the same.
+//
+// usage: bench_kernels [--smoke] [--out DIR] [--repeats N]
+#include <agglo/contact/presets.hpp>
+#include <agglo/core/materials.hpp>
+#include <agglo/core/particles.hpp>
+#include <agglo/forces/contact_forces.hpp>
+#include <agglo/integrate/leapfrog.hpp>
+#include <agglo/microstructure/stochastic_agglomerate.hpp>
+#include <agglo/spatial/cell_list.hpp>
+#include <agglo/spatial/pair_list.hpp>
+#include <agglo/walls/plane_wall.hpp>
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct measured {
+    std::string kernel;
+    double items = 0.0;  // per call
+    double min_ns = std::numeric_limits<double>::infinity(), median_ns = 0.0;  // per item
+};
+
+// Times `calls` calls of `kernel` per repeat.
+measured time_kernel(const std::string& name, double items, int calls, int repeats, const std::function<void()>& kernel) {
+    std::vector<double> per_item;
+    for (int r = 0; r < repeats; ++r) {
+        const auto start = std::chrono::steady_clock::now();
+        for (int c = 0; c < calls; ++c) kernel();
+        const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+        per_item.push_back(ns / (static_cast<double>(calls) * items));
+    }
+    std::sort(per_item.begin(), per_item.end());
+    return {name, items, per_item.front(), per_item[per_item.size() / 2]};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    bool smoke = false;
+    std::string out;
+    int repeats = 7;
+    for (int k = 1; k < argc; ++k) {
+        const std::string arg = argv[k];
+        if (arg == "--smoke") smoke = true;
+        else if (arg == "--out" && k + 1 < argc) out = argv[++k];
+        else if (arg == "--repeats" && k + 1 < argc) repeats = std::stoi(argv[++k]);
+        else {
+            fmt::print(stderr, "usage: bench_kernels [--smoke] [--out DIR] [--repeats N]\n");
+            return 2;
+        }
+    }
+    const int scale = smoke ? 1 : 100;
+    if (smoke) repeats = 1;
+    try {
+        const agglo::stochastic_agglomerate agg = agglo::generate_agglomerate(agglo::agglomerate_params{}, 1);
+        const auto& spheres = agg.spheres;
+        const double n = static_cast<double>(spheres.size());
+        const double r_max = *std::max_element(spheres.radii.begin(), spheres.radii.end());
+        std::vector<measured> results;
+
+        agglo::cell_list cells;
+        results.push_back(time_kernel("cell_list_build", n, 10 * scale, repeats,
+                                      [&] { cells.build(spheres.centres, 2.0 * r_max); }));
+
+        agglo::particle_state<true> state(spheres, 2500.0);
+        using law_type = agglo::musen_hertz_mindlin;
+        const double skin = 0.25 * r_max;
+        agglo::pair_list<agglo::history_of<law_type>> pairs(skin);
+        results.push_back(time_kernel("pair_list_rebuild", n, 10 * scale, repeats,
+                                      [&] { pairs.rebuild(state.positions(), state.radii()); }));
+        results.push_back(time_kernel("pair_list_update", n, 100 * scale, repeats,
+                                      [&] { (void)pairs.update(state.positions(), state.radii()); }));
+
+        // Two walls pressed 0.1 mm (0.4 small radii) into the top and the bottom of the agglomerate, so that tens of
+        // particles touch each, as under load.
+        double top = -1.0, bottom = 1.0;
+        for (std::size_t i = 0; i < spheres.size(); ++i) {
+            top = std::max(top, spheres.centres[i].z() + spheres.radii[i]);
+            bottom = std::min(bottom, spheres.centres[i].z() - spheres.radii[i]);
+        }
+        std::vector<agglo::plane_wall> walls{
+            agglo::plane_wall(agglo::vec3(0, 0, bottom + 1e-4), agglo::vec3::UnitZ()),
+            agglo::plane_wall(agglo::vec3(0, 0, top - 1e-4), -agglo::vec3::UnitZ())};
+        const agglo::material_table materials(agglo::material{6e10, 0.21, 2500.0}, agglo::interaction{0.2, 0.05, 0.5});
+        agglo::wall_contact_list<agglo::history_of<law_type>> wall_contacts(skin);
+        wall_contacts.rebuild(state.positions(), state.radii(), std::span<const agglo::plane_wall>(walls));
+        const law_type law;
+        const agglo::contact_options options{2.7e-8};
+        const auto touching = agglo::accumulate_wall_forces(state, law, std::span<agglo::plane_wall>(walls),
+                                                            wall_contacts, materials, options);
+        (void)touching;
+        std::size_t wall_contact_count = 0;
+        for (std::size_t w = 0; w < walls.size(); ++w)
+            for (const std::uint32_t i : wall_contacts.particles(w))
+                if (walls[w].signed_distance(state.positions()[i]) < state.radii()[i]) ++wall_contact_count;
+        if (wall_contact_count == 0) throw std::runtime_error("no particle touches the walls");
+        results.push_back(time_kernel("wall_contacts", static_cast<double>(wall_contact_count), 1000 * scale, repeats, [&] {
+            (void)agglo::accumulate_wall_forces(state, law, std::span<agglo::plane_wall>(walls), wall_contacts,
+                                                materials, options);
+        }));
+
+        agglo::particle_state<true> free_state(spheres, 2500.0);
+        agglo::leapfrog integrator(2.7e-8);
+        results.push_back(time_kernel("leapfrog_step", n, 100 * scale, repeats,
+                                      [&] { integrator.step(free_state, [](auto&) {}); }));
+
+        fmt::print("bench_kernels: the default agglomerate ({} particles), median of {} repeats (minimum)\n",
+                   spheres.size(), repeats);
+        std::string csv = "kernel,items_per_call,median_ns_per_item,min_ns_per_item\n";
+        for (const measured& m : results) {
+            fmt::print("{:<18} {:>9.0f} items  {:8.2f} ns per item  ({:8.2f})\n", m.kernel, m.items, m.median_ns,
+                       m.min_ns);
+            csv += fmt::format("{},{},{:.6g},{:.6g}\n", m.kernel, m.items, m.median_ns, m.min_ns);
+        }
+        if (!out.empty()) {
+            std::filesystem::create_directories(out);
+            std::ofstream(std::filesystem::path(out) / "bench_kernels.csv") << csv;
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bench_kernels: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}
