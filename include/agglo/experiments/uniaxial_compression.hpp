@@ -218,18 +218,17 @@ public:
         }
         broken_flag_.assign(bonds.size(), 0);
         rayleigh_time_ = agglo::rayleigh_time(params_.particle, r_min);
-        dt_ = params_.dt_fraction * rayleigh_time_;
-        integrator_ = leapfrog(dt_);
+        integrator_ = leapfrog(params_.dt_fraction * rayleigh_time_);
         if (params_.time_step == time_step_rule::stiffness) update_time_step();
         // Refused at once rather than run for ever: the steps to max_deformation at the first step's length.
-        const double steps_needed = params_.max_deformation * initial_height_ / (params_.wall_speed * dt_);
+        const double steps_needed = params_.max_deformation * initial_height_ / (wall_speed() * dt());
         if (!(steps_needed <= max_steps)) {
             const auto two_digits = [](double v) {
                 char buffer[32];
                 return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, v, std::chars_format::general, 2).ptr);
             };
             throw invalid_parameter("dt_fraction", detail::format_number(params_.dt_fraction) + " gives a step of " +
-                                                       two_digits(dt_) + " s, which needs about " +
+                                                       two_digits(dt()) + " s, which needs about " +
                                                        two_digits(steps_needed) + " steps to max_deformation, more " +
                                                        "than the " + two_digits(max_steps) + " a run may take");
         }
@@ -249,7 +248,7 @@ public:
         agglo::contact_energy step_energy;
         dissipative_.reset(state_.size());
         integrator_.step(state_, [&](particle_state<true>& s) {
-            contact_options options{dt_};
+            contact_options options{dt()};
             options.dissipative = &dissipative_;
             const auto between = accumulate_contact_forces(s, law_, pairs_, materials_, options);
             const auto on_walls =
@@ -262,7 +261,7 @@ public:
                     cap_rolling_torque_at_chatter_mean(
                         s, params_.rolling_chatter_step > 0.0 ? params_.rolling_chatter_step * rayleigh_time_ : kick,
                         dissipative_);
-            const auto bonded = accumulate_bond_forces(s, bonds_, bond_law_, integrator_.time(), dt_);
+            const auto bonded = accumulate_bond_forces(s, bonds_, bond_law_, integrator_.time(), dt());
             for (const bond_break& b : bonded.broken) {
                 if (params_.bonded_contacts == bonded_contact_model::excluded)
                     pairs_.include(static_cast<std::uint32_t>(b.i), static_cast<std::uint32_t>(b.j));
@@ -273,13 +272,13 @@ public:
             if (params_.local_damping > 0.0) apply_local_damping(s, params_.local_damping, kick, dissipative_);
         });
         // The losses the dissipative forces really caused in this step (forces/midpoint_work.hpp).
-        const midpoint_losses losses = contact_losses_midpoint(state_, dissipative_, dt_, kick,
+        const midpoint_losses losses = contact_losses_midpoint(state_, dissipative_, dt(), kick,
                                                                step_energy.rolling_elastic - energy_.rolling_elastic);
         step_energy.damping_loss = losses.damping;
         step_energy.friction_loss = losses.slip;
         step_energy.rolling_loss = losses.rolling;
         energy_.add_step(step_energy);
-        for (plane_wall& w : walls_) w.advance(dt_);
+        for (plane_wall& w : walls_) w.advance(dt());
         if (any_break && params_.bonded_contacts == bonded_contact_model::excluded) book_contact_activation();
         // Overlaps left by the packing (unbonded pairs) store energy before the walls do any work.
         if (integrator_.steps() == 1) initial_stored_energy_ = energy_.stored();
@@ -289,7 +288,7 @@ public:
             if (any_break) detect_breakage(time_before, work_before);
         }
         if (integrator_.steps() % guard_interval == 0) check_stability();
-        if (integrator_.time() + 0.5 * dt_ >= next_output_) {
+        if (integrator_.time() + 0.5 * dt() >= next_output_) {
             record_sample();
             next_output_ += params_.output_interval;
         }
@@ -328,7 +327,9 @@ public:
         return std::min(1.0, displacement() / (target * initial_height_));
     }
 
-    [[nodiscard]] double displacement() const noexcept { return params_.wall_speed * integrator_.time(); }
+    [[nodiscard]] double displacement() const noexcept { return wall_speed() * integrator_.time(); }
+    // The upper wall's speed, m/s, read from the wall itself (the one place it is held once the run is built).
+    [[nodiscard]] double wall_speed() const noexcept { return -walls_[1].velocity().z(); }
     [[nodiscard]] double upper_force() const noexcept { return -walls_[1].force().dot(walls_[1].normal()); }
     [[nodiscard]] double lower_force() const noexcept { return -walls_[0].force().dot(walls_[0].normal()); }
     [[nodiscard]] double wall_work() const noexcept { return walls_[0].work() + walls_[1].work(); }
@@ -365,7 +366,8 @@ public:
     [[nodiscard]] const bond_state& bonds() const noexcept { return bonds_; }
     [[nodiscard]] std::span<const plane_wall> walls() const noexcept { return walls_; }
     // The step the next step() takes, s (under time_step_rule::stiffness it changes during the run).
-    [[nodiscard]] double dt() const noexcept { return dt_; }
+    // The step the next step() takes, s: the integrator's, the one place it is held.
+    [[nodiscard]] double dt() const noexcept { return integrator_.dt(); }
     // The smallest Rayleigh time of the particles, s: what time_step_rule::rayleigh takes dt_fraction of.
     [[nodiscard]] double rayleigh_time() const noexcept { return rayleigh_time_; }
     [[nodiscard]] double time() const noexcept { return integrator_.time(); }
@@ -419,7 +421,8 @@ private:
         double time = run.integrator_.time();
         std::uint64_t steps = run.integrator_.steps();
         double previous_dt = run.integrator_.previous_dt();
-        a(x, v, w, time, steps, run.dt_, previous_dt, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_,
+        double dt = run.integrator_.dt();
+        a(x, v, w, time, steps, dt, previous_dt, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_,
           run.energy_, run.max_force_, run.next_output_, run.initial_stored_energy_, run.activation_energy_, run.breaks_booked_,
           run.samples_, run.breakage_);
         struct keyed {
@@ -443,7 +446,7 @@ private:
             std::copy(x.begin(), x.end(), run.state_.positions().begin());
             std::copy(v.begin(), v.end(), run.state_.velocities().begin());
             std::copy(w.begin(), w.end(), run.state_.angular_velocities().begin());
-            run.integrator_.set_dt(run.dt_);
+            run.integrator_.set_dt(dt);
             run.integrator_.restore(time, steps, previous_dt);
             run.pairs_.clear_exclusions();
             if (run.params_.bonded_contacts == bonded_contact_model::excluded)
@@ -500,7 +503,7 @@ private:
         if (!s.broken) return;
         breakage_.detected = true;
         breakage_.time = time;
-        breakage_.displacement = params_.wall_speed * time;
+        breakage_.displacement = wall_speed() * time;
         breakage_.max_force_before = max_force_;
         breakage_.force_at_break = upper_force();
         breakage_.wall_work = work;
@@ -534,14 +537,14 @@ private:
                                                    stiffness_);
         double fastest = 0.0;
         for (const auto& v : state_.velocities()) fastest = std::max(fastest, v.squaredNorm());
-        const double closing = params_.wall_speed + 2.0 * std::sqrt(fastest);
+        const double closing = wall_speed() + 2.0 * std::sqrt(fastest);
         const double m_min = params_.particle.density * sphere_volume(r_min_);
         const double impacts =
             std::min(hertz_critical_step(materials_(0, 0), 0.5 * r_min_, 0.5 * m_min, closing),
                      hertz_critical_step(materials_(0, walls_[0].material()), r_min_, m_min, closing));
-        dt_ = params_.dt_fraction * std::min(springs, impacts);
-        if (params_.rolling_chatter_step > 0.0) dt_ = std::min(dt_, params_.rolling_chatter_step * rayleigh_time_);
-        integrator_.set_dt(dt_);
+        double step = params_.dt_fraction * std::min(springs, impacts);
+        if (params_.rolling_chatter_step > 0.0) step = std::min(step, params_.rolling_chatter_step * rayleigh_time_);
+        integrator_.set_dt(step);
     }
     // No escape radius: a bond that breaks can throw a small particle off at tens of m/s (its elastic energy,
     // sigma_c^2 A L0 / (2 E_b), is about 1e-6 J, on 1e-9 kg), and the paper's default run at the paper's settings
@@ -551,7 +554,7 @@ private:
         const stability_guard_params p;
         const double available = std::max(0.0, initial_stored_energy_ + wall_work() + activation_energy_);
         try {
-            stability_guard(p).check(const_cast<particle_state<true>&>(state_), integrator_.steps(), dt_, available);
+            stability_guard(p).check(const_cast<particle_state<true>&>(state_), integrator_.steps(), dt(), available);
         } catch (const numerical_instability& e) {
             throw numerical_instability(std::string("uniaxial compression: ") + e.what() + "; dt_fraction is " +
                                         detail::format_number(params_.dt_fraction) + ": try " +
@@ -574,7 +577,7 @@ private:
     global_stiffness stiffness_;             // workspace of time_step_rule::stiffness
     std::size_t broken_count_ = 0;
     leapfrog integrator_{1.0};
-    double dt_ = 0.0, rayleigh_time_ = 0.0, r_min_ = 0.0;
+    double rayleigh_time_ = 0.0, r_min_ = 0.0;
     contact_energy_totals energy_;
     double particle_volume_ = 0.0, mass_ = 0.0, initial_height_ = 0.0;
     double max_force_ = 0.0, next_output_ = 0.0, initial_stored_energy_ = 0.0, activation_energy_ = 0.0;
