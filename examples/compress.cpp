@@ -96,9 +96,10 @@ void save_snapshot(const Run& run, const fs::path& dir, std::size_t index,
 }
 
 agglo::cli::compression_run_info run_info(const options& o) {
-    return {o.choice.rolling == "constant"         ? "hertz-mindlin, constant rolling torque (MUSEN)"
-            : o.choice.rolling == "spring-dashpot" ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
-                                                   : "hertz-mindlin, no rolling resistance",
+    const agglo::rolling_model rolling = agglo::cli::rolling_model_of(o.choice);
+    return {rolling == agglo::rolling_model::constant         ? "hertz-mindlin, constant rolling torque (MUSEN)"
+            : rolling == agglo::rolling_model::spring_dashpot ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
+                                                              : "hertz-mindlin, no rolling resistance",
             o.choice.bonded_contacts, o.in.empty() ? o.mixing_ratio : std::nan(""), o.seed};
 }
 
@@ -254,10 +255,9 @@ int main(int argc, char** argv) {
         }
         // The run itself refuses a step count no one would wait for (uniaxial_compression::max_steps).
         return agglo::cli::with_flag_names(agglo::cli::compression_flag_names(), [&] {
-            if (o.choice.rolling == "constant") return compress<agglo::musen_hertz_mindlin>(spheres, bonds, c, o);
-            if (o.choice.rolling == "spring-dashpot")
-                return compress<agglo::hertz_mindlin_rolling_c>(spheres, bonds, c, o);
-            return compress<agglo::hertz_mindlin>(spheres, bonds, c, o);
+            return agglo::with_rolling_law(agglo::cli::rolling_model_of(o.choice), [&]<class Law>(std::type_identity<Law>) {
+                return compress<Law>(spheres, bonds, c, o);
+            });
         });
     } catch (const std::exception& e) {
         std::fprintf(stderr, "agglo-compress: %s\n", e.what());

@@ -179,9 +179,7 @@ std::optional<command> parse_command(int argc, char** argv) {
     if (c.o.max_iterations > 0) c.settings.microstructure.packing.max_iterations = static_cast<std::size_t>(c.o.max_iterations);
     agglo::cli::finish_packing_options(c.settings.microstructure.packing, c.o.packing_scheme);
     agglo::cli::finish_compression_options(c.settings.compression, c.o.choice);
-    c.settings.rolling = c.o.choice.rolling == "constant"         ? agglo::study::rolling_model::constant
-                         : c.o.choice.rolling == "spring-dashpot" ? agglo::study::rolling_model::spring_dashpot
-                                                                  : agglo::study::rolling_model::none;
+    c.settings.rolling = agglo::cli::rolling_model_of(c.o.choice);
     // The preset last, on the settings that hold the explicit options: it leaves those alone, and what it derives
     // from the wall speed follows the final one.
     std::vector<agglo::study::preset_change> preset;

@@ -12,12 +12,19 @@ namespace agglo::cli {
 
 // Choices that are names on the command line and types or enums in the code.
 struct compression_choices {
-    std::string rolling = "constant";  // constant | spring-dashpot | none
+    std::string rolling = std::string(agglo::rolling_model_name(agglo::rolling_model::constant));
     std::string bonded_contacts = "parallel";
     std::string time_step = "rayleigh";
     std::string breakage_volume = "initial";
     std::string bond_failure = name_of(agglo::bond_failure::potyondy_cundall);
 };
+
+// The rolling model --rolling named (the parser admits only rolling_model_names).
+[[nodiscard]] inline rolling_model rolling_model_of(const compression_choices& choice) {
+    const auto model = parse_rolling_model(choice.rolling);
+    if (!model) throw error("--rolling: '" + choice.rolling + "' is no rolling model");
+    return *model;
+}
 
 inline void bind_compression_options(parser& cli, compression_params& c, compression_choices& choice) {
     cli.option("--wall-speed", "V", "speed of the upper wall, m/s", &c.wall_speed);
@@ -34,7 +41,8 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
     cli.option("--restitution", "E", "restitution coefficient of all contacts, (0, 1]", &c.particle_particle.restitution);
     cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
     cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
-    cli.choice("--rolling", {"constant", "spring-dashpot", "none"}, "rolling resistance model", &choice.rolling);
+    cli.choice("--rolling", {agglo::rolling_model_names.begin(), agglo::rolling_model_names.end()},
+               "rolling resistance model", &choice.rolling);
     cli.choice("--bonded-contacts", {"parallel", "excluded"},
                "contact between bonded particles: in parallel with the bond, or none until it breaks",
                &choice.bonded_contacts);
@@ -116,11 +124,11 @@ inline void validate_compression_options(const compression_params& c, const comp
                      {"damping_time", "--bond-damping-time (binder)"},
                      {"compressive_break", "--compressive-break (binder)"}},
                     [&] { (void)solid_bond(c.binder); });
-    if (choice.rolling != "constant" && c.rolling_chatter_step != 0.0)
+    if (rolling_model_of(choice) != rolling_model::constant && c.rolling_chatter_step != 0.0)
         throw invalid_parameter("--rolling-chatter-step", c.rolling_chatter_step,
                                 "0 with --rolling " + choice.rolling + " (the cap belongs to the constant rolling "
                                 "torque)");
-    if (choice.rolling != "constant" && c.rolling_chatter)
+    if (rolling_model_of(choice) != rolling_model::constant && c.rolling_chatter)
         throw invalid_parameter("--rolling-chatter", "the chatter belongs to --rolling constant, not to --rolling " +
                                                          choice.rolling);
     with_flag_names(compression_flag_names(), [&] { c.validate(); });

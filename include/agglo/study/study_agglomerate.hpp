@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "agglo/core/error.hpp"
@@ -143,13 +144,9 @@ std::optional<agglomerate_outcome> compress_agglomerate(const study_sample& samp
                                                                           const study_settings& settings,
                                                                           const agglomerate_hooks& hooks = {}) {
     try {
-        switch (settings.rolling) {
-            case rolling_model::constant:
-                return detail::compress_agglomerate<musen_hertz_mindlin>(sample, settings, hooks);
-            case rolling_model::spring_dashpot:
-                return detail::compress_agglomerate<hertz_mindlin_rolling_c>(sample, settings, hooks);
-            case rolling_model::none: return detail::compress_agglomerate<hertz_mindlin>(sample, settings, hooks);
-        }
+        return with_rolling_law(settings.rolling, [&]<class Law>(std::type_identity<Law>) {
+            return detail::compress_agglomerate<Law>(sample, settings, hooks);
+        });
     } catch (const invalid_parameter&) {
         throw;
     } catch (const study_mismatch&) {
@@ -162,7 +159,6 @@ std::optional<agglomerate_outcome> compress_agglomerate(const study_sample& samp
         failed.record.error = e.what();
         return failed;
     }
-    return std::nullopt;
 }
 
 }  // namespace agglo::study

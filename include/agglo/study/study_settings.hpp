@@ -15,6 +15,7 @@
 
 #include <fmt/format.h>
 
+#include "agglo/contact/presets.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/io/json.hpp"
@@ -28,12 +29,8 @@ public:
     using error::error;
 };
 
-// The rolling resistance of the contact law, as agglo-compress --rolling names it.
-enum class rolling_model { constant, spring_dashpot, none };
-
-[[nodiscard]] inline std::string rolling_model_name(rolling_model m) {
-    return m == rolling_model::constant ? "constant" : m == rolling_model::spring_dashpot ? "spring-dashpot" : "none";
-}
+// The rolling resistance of the contact law (contact/presets.hpp), as agglo-compress --rolling names it.
+using agglo::rolling_model;
 
 struct study_settings {
     std::uint64_t count = 300;               // agglomerates, as in the paper (section 2.1.4), >= 1
@@ -109,7 +106,7 @@ struct study_settings {
         .add("bond_failure", name_of(c.binder.failure))
         .add("compressive_break", c.binder.compressive_break)
         .add("bonded_contacts", c.bonded_contacts == bonded_contact_model::parallel ? "parallel" : "excluded")
-        .add("rolling", rolling_model_name(s.rolling));
+        .add("rolling", std::string(rolling_model_name(s.rolling)));
     return j.str() + "\n";
 }
 
