@@ -18,8 +18,9 @@
 // (law.stiffness(kinematics, properties), contact/contact_law.hpp: for Hertz-Mindlin S_n = 2 E* a and S_t = 8 G* a
 // with a = sqrt(R* delta)), a wall contact likewise, on the particle alone. So a user's law is stepped by its own
 // springs. A rolling spring (spring_dashpot_rolling: k_r = 2.25 mu_r^2 R*^2 S_n) is left out: with the paper's
-// mu_r = 0.05 it is below 1e-2 of k_t l^2. Dashpots are left out too: a damping ratio zeta lowers the limit by sqrt(1 + zeta^2) - zeta (0.82 at the paper's restitution 0.5),
-// which the fraction the user takes of dt_stiffness must cover (Yade's default fraction is 0.8).
+// mu_r = 0.05 it is below 1e-2 of k_t l^2. Dashpots are left out too: a damping ratio zeta lowers the limit by
+// sqrt(1 + zeta^2) - zeta (0.82 at the paper's restitution 0.5), which the fraction the user takes of dt_stiffness
+// must cover (Yade's default fraction is 0.8).
 // The step follows the overlaps, so a caller recomputes it as the load changes; it is +inf where nothing touches.
 // A contact that forms between two evaluations has no stiffness in the last one, so a caller also keeps the step
 // below that of an impact at the fastest closing speed (timestep.hpp, hertz_critical_step), as uniaxial_compression
