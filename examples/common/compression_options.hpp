@@ -75,7 +75,7 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
                &c.rolling_chatter_step);
     cli.flag("--rolling-chatter",
              "constant rolling only: no cap, the torque as integrated, whose slowly turning spins flip sign every "
-             "step (agglo's default before issue 15; docs/accuracy.md)",
+             "step, which MUSEN does not follow (docs/accuracy.md)",
              &c.rolling_chatter);
     cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
                &c.criterion.largest_fraction);

@@ -13,7 +13,7 @@
 // Break criterion (bond_failure::potyondy_cundall, the default: Potyondy & Cundall Eq. 12, as in MUSEN today):
 //     sigma = F_n / A + |M_bend| R_b / I >= sigma_c    (tensile; a compressed bond has F_n < 0 here)
 //     tau   = |F_t| / A + |M_twist| R_b / J >= tau_c   (shear)
-// bond_failure::musen_2020, the elastic bond of MUSEN before 2021, when the paper's runs were made (issue 15):
+// bond_failure::musen_2020, the elastic bond of MUSEN before 2021, when the paper's runs were made:
 //     |-|F_n| / A + |M_bend| R_b / I| >= sigma_c, only while the bond is stretched unless compressive_break,
 //     |-|F_t| / A + |M_twist| R_b / J| >= tau_c,
 // in which the axial force and the bending moment, and the shear force and the twist, offset each other.

@@ -59,7 +59,7 @@ struct compression_params {
     // chatters itself (under time_step_rule::stiffness the step is held at tau or below instead).
     double rolling_chatter_step = 0.0;
     // Constant-torque rolling only: no cap, the law as integrated, whose slowly turning spins flip sign every step
-    // (agglo's default before issue 15; kept to reproduce earlier results). rolling_chatter_step must then be 0.
+    // (kept to reproduce results made with it; docs/accuracy.md). rolling_chatter_step must then be 0.
     bool rolling_chatter = false;
 
     void validate() const {

@@ -20,8 +20,8 @@
 // The constant rolling torque is capped at I |w| / tau for each particle (forces/rolling_chatter_mean.hpp), tau the
 // step by default: the torque may stop a spin within one step but never reverse it. Integrated without the cap, a
 // slowly turning particle's spin flips sign every step (the chatter, docs/accuracy.md); MUSEN 1.74.2, run on the
-// same agglomerates at the paper's step, follows the capped law to 1 % and not the chattering one (issue 15,
-// docs/design.md, "Rolling"), so the cap is the default and the chattering law an option (rolling_chatter).
+// same agglomerates at the paper's step, follows the capped law to 1 % and not the chattering one
+// (docs/design.md, "Rolling"), so the cap is the default and the chattering law an option (rolling_chatter).
 // agglo-study --fast caps at the paper's step scaled with its faster wall, so that each particle feels the rolling
 // resistance it felt at the paper's settings.
 //
@@ -309,8 +309,8 @@ public:
     }
 
 private:
-    // "aglocpr4": version 3 since issue 15 changed the defaults (rolling cap, packing), so that an earlier checkpoint
-    // is not continued under another law; 4 since checkpoints carry a checksum.
+    // "aglocpr4": the version changes with the default law or the layout, so that a checkpoint is never continued
+    // under another law or read with another layout (docs/design.md, "Runs that are interrupted").
     static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707234ULL ^ sizeof(history);
 
     // Positions, velocities and spins (forces are recomputed by every step), the walls, the bonds, the contact

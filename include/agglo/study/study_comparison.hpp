@@ -1,6 +1,6 @@
 // Paired comparison of two studies of the same agglomerates (the same master seed: agglomerate i is the same in
 // both), for choosing numerical settings: is a cheaper study's report within the statistical error of a reference
-// study's (issue 5: every band mean of the report within its statistical error of a run at the paper's settings)?
+// study's (every band mean of the report within its statistical error of a run at the paper's settings)?
 //
 // For each statistic of the report (study_report.hpp: maximum force, breakage energy and deformation at the primary
 // breakage in the bands a in [0, 0.2], [0.2, 0.8], [0.8, 1]; fragment volume fractions and damage ratio over all a;

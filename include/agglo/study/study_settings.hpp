@@ -3,7 +3,7 @@
 // that every output folder and checkpoint carries so that a resume or a merge cannot mix two different studies.
 // apply_quick() is the preset that finishes a few agglomerates in minutes on a small machine, apply_fast() the one
 // that runs the paper's whole study, with a faster wall, in 15 minutes on two cores (docs/benchmarks.md, "The study at
-// the defaults of issue 15"); both leave the options a user named as they are.
+// the defaults of issue 15", where it was measured); both leave the options a user named as they are.
 // Cost: O(1).
 #pragma once
 
