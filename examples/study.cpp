@@ -231,7 +231,14 @@ std::optional<command> parse_command(int argc, char** argv) {
 
 int merge(const command& c) {
     const agglo::study::collected_study study = agglo::study::collect_study(c.merge_folders);
-    const auto files = agglo::study::write_study_outputs(study, c.o.out);
+    // The manifest goes with the merged results, so that the folder says which study it holds (--compare reads the
+    // deformation its unbroken runs stopped at there); a folder of another study is not overwritten.
+    const fs::path manifest = c.o.out / "study.json";
+    if (fs::exists(manifest) && agglo::io::read_file(manifest) != study.manifest)
+        throw agglo::error(fmt::format("{} belongs to another study: merge into another --out folder", manifest.string()));
+    auto files = agglo::study::write_study_outputs(study, c.o.out);
+    agglo::io::write_file_atomically(manifest, study.manifest);
+    files.insert(files.begin(), "study.json");
     if (!c.o.quiet)
         fmt::print("merged {} folders: {} of {} agglomerates{}; wrote {} into {}\n", c.merge_folders.size(),
                    study.records.size(), study.count,
