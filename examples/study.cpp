@@ -232,13 +232,23 @@ std::optional<command> parse_command(int argc, char** argv) {
 int merge(const command& c) {
     const agglo::study::collected_study study = agglo::study::collect_study(c.merge_folders);
     // The manifest goes with the merged results, so that the folder says which study it holds (--compare reads the
-    // deformation its unbroken runs stopped at there); a folder of another study is not overwritten.
+    // deformation its unbroken runs stopped at there, and the curves beside the records); a folder of another study
+    // is not overwritten.
     const fs::path manifest = c.o.out / "study.json";
     if (fs::exists(manifest) && agglo::io::read_file(manifest) != study.manifest)
         throw agglo::error(fmt::format("{} belongs to another study: merge into another --out folder", manifest.string()));
     auto files = agglo::study::write_study_outputs(study, c.o.out);
     agglo::io::write_file_atomically(manifest, study.manifest);
-    files.insert(files.begin(), "study.json");
+    // The records and curves too, so that the merged folder is what one run of the whole study leaves.
+    fs::create_directories(c.o.out / "agglomerates");
+    for (std::size_t k = 0; k < study.records.size(); ++k)
+        for (const char* extension : {"curve.csv", "json"}) {
+            const fs::path from = agglo::study::agglomerate_path(study.folders[k], study.records[k].index, extension);
+            const fs::path to = agglo::study::agglomerate_path(c.o.out, study.records[k].index, extension);
+            if (fs::exists(from) && !(fs::exists(to) && fs::equivalent(from, to)))
+                fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+        }
+    files.insert(files.begin(), {"study.json", "agglomerates/"});
     if (!c.o.quiet)
         fmt::print("merged {} folders: {} of {} agglomerates{}; wrote {} into {}\n", c.merge_folders.size(),
                    study.records.size(), study.count,

@@ -17,7 +17,8 @@ if(AGGLO_BUILD_EXAMPLES)
     FILES results.csv agglomerates/agglomerate_000001.json agglomerates/agglomerate_000003.json)
   agglo_example_test(study-merge agglo-study
     ARGS --quiet --merge ${study_out}/study-shard-0 ${study_out}/study-shard-1 --out ${study_out}/study-merge
-    FILES study.json results.csv report.md figure7_force_displacement.png figure9_strength.png)
+    FILES study.json results.csv report.md figure7_force_displacement.png figure9_strength.png
+          agglomerates/agglomerate_000000.json agglomerates/agglomerate_000000.curve.csv)
   set_tests_properties("example: study-merge" PROPERTIES DEPENDS "example: study-shard-0;example: study-shard-1")
   add_test(NAME "example: study-merge-same"
     COMMAND ${CMAKE_COMMAND} -DA=${study_out}/study-tiny/results.csv -DB=${study_out}/study-merge/results.csv
