@@ -39,6 +39,7 @@ struct options {
     double snapshot_interval = 4e-3;  // s; 0 writes none
     double checkpoint_interval = 60;  // s of wall time between checkpoints; 0 writes none
     bool quiet = false;
+    std::uint64_t threads = 1;
     std::string fingerprint;  // the parsed options that define the run (cli::parser::parsed_values), so that a
                               // resume cannot mix two runs
 };
@@ -227,14 +228,18 @@ int main(int argc, char** argv) {
     agglo::cli::bind_compression_options(cli, c, o.choice);
     cli.option("--snapshot-interval", "S", "time between VTK snapshots, s (0: none)", &o.snapshot_interval);
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints (0: none)", &o.checkpoint_interval);
+    cli.option("--threads", "N", "threads of the run, [1, 1024]: the bond law runs on them; the results are the same "
+               "bits for any count", &o.threads);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     try {
         if (!cli.parse(argc, argv)) return 0;
         // Where the run goes and how often it is saved or reported do not change its results.
-        o.fingerprint = cli.parsed_values({"--out", "--checkpoint-interval", "--quiet"});
+        o.fingerprint = cli.parsed_values({"--out", "--checkpoint-interval", "--quiet", "--threads"});
         agglo::cli::finish_compression_options(c, o.choice);
         agglo::cli::validate_compression_options(c, o.choice);
         agglo::require_non_negative("--snapshot-interval", o.snapshot_interval);
+        agglo::require_closed("--threads", static_cast<double>(o.threads), 1.0, 1024.0);
+        c.threads = static_cast<unsigned>(o.threads);
         agglo::require_non_negative("--checkpoint-interval", o.checkpoint_interval);
         agglo::sphere_packing spheres;
         agglo::bond_set bonds;

@@ -318,3 +318,34 @@ TEST_CASE("compression: the stiffness-based step follows the load, and holds whe
     CHECK(mean > 0.1 * soft.rayleigh_time());
     CHECK(soft.energy_balance_error() < 5e-3);
 }
+
+TEST_CASE("compression: a run on 2 or 3 threads gives the bits of the run on one, breaks included") {
+    // The default agglomerate (1246 spheres, 16 chunks of bonds) under a fast wall with weak bonds, so that bonds
+    // break within the 3000 steps and the threaded chunks hold both intact and breaking bonds.
+    const agglo::stochastic_agglomerate agg = agglo::generate_agglomerate(agglo::agglomerate_params{}, 1);
+    REQUIRE(agg.bonds.size() > 8 * agglo::detail::bond_chunk_size);
+    auto params = fast_params();
+    params.wall_speed = 2.0;
+    params.binder.tensile_strength = params.binder.shear_strength = 2e5;
+    const auto run_on = [&](unsigned threads) {
+        params.threads = threads;
+        agglo::uniaxial_compression<> run(agg.spheres, agg.bonds, params);
+        for (int k = 0; k < 3000; ++k) run.step();
+        return run;
+    };
+    const auto one = run_on(1);
+    REQUIRE(one.broken_bonds() > 0);
+    for (const unsigned threads : {2u, 3u}) {
+        INFO(threads << " threads");
+        const auto many = run_on(threads);
+        REQUIRE(many.broken_bonds() == one.broken_bonds());
+        for (std::size_t i = 0; i < one.state().size(); ++i) {
+            REQUIRE(many.state().positions()[i] == one.state().positions()[i]);
+            REQUIRE(many.state().angular_velocities()[i] == one.state().angular_velocities()[i]);
+        }
+        REQUIRE(many.upper_force() == one.upper_force());
+        REQUIRE(many.energy_balance_residual() == one.energy_balance_residual());
+    }
+    params.threads = 0;
+    CHECK_THROWS_AS(agglo::uniaxial_compression<>(agg.spheres, agg.bonds, params), agglo::invalid_parameter);
+}

@@ -4,7 +4,9 @@
 #include <agglo/core/error.hpp>
 #include <agglo/core/particles.hpp>
 #include <agglo/core/random.hpp>
+#include <agglo/core/thread_pool.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <ranges>
 #include <vector>
@@ -117,4 +119,25 @@ TEST_CASE("parameter errors name the parameter, the value and the range") {
     CHECK_THROWS_AS(agglo::require_positive("radius", std::nan("")), agglo::invalid_parameter);
     CHECK_THROWS_AS(agglo::require_open("packing_density", 0.74, 0.0, 0.74), agglo::invalid_parameter);
     CHECK_NOTHROW(agglo::require_left_open("k_b", 1.0, 0.0, 1.0));
+}
+
+TEST_CASE("thread_pool: every index once, on any thread count, and the first exception rethrown") {
+    for (const unsigned threads : {1u, 2u, 3u, 8u}) {
+        agglo::thread_pool pool(threads);
+        CHECK(pool.size() == threads);
+        for (const std::size_t count : {std::size_t{0}, std::size_t{1}, std::size_t{7}, std::size_t{1000}}) {
+            std::vector<int> visits(count, 0);
+            pool.for_each_index(count, [&](std::size_t k) { ++visits[k]; });
+            CHECK(std::all_of(visits.begin(), visits.end(), [](int v) { return v == 1; }));
+        }
+        CHECK_THROWS_AS(pool.for_each_index(100, [](std::size_t k) {
+                            if (k == 37) throw agglo::error("item 37");
+                        }),
+                        agglo::error);
+        // The pool still serves after an exception.
+        std::vector<int> again(50, 0);
+        pool.for_each_index(again.size(), [&](std::size_t k) { again[k] = static_cast<int>(k); });
+        CHECK(again[49] == 49);
+    }
+    CHECK_THROWS_AS(agglo::thread_pool(0), agglo::invalid_parameter);
 }

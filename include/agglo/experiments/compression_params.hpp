@@ -53,6 +53,9 @@ struct compression_params {
     bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
     // alpha of Cundall's local damping (forces/local_damping.hpp), [0, 1); 0: none, as the paper (MUSEN).
     double local_damping = 0.0;
+    // Threads of the run, [1, 1024]: the bond law runs on them chunk by chunk (forces/bond_forces.hpp), and the
+    // results are the same bits for any count.
+    unsigned threads = 1;
     // Constant-torque rolling only: each particle's rolling torque capped at I |w| / tau with tau this many smallest
     // Rayleigh times (forces/rolling_chatter_mean.hpp); 0: tau is the step itself (the default; uniaxial_compression.hpp
     // says why). At least the step: a cap with tau below the step reverses the spin it holds within one step, and
@@ -77,6 +80,7 @@ struct compression_params {
         require_positive("thick_bond_radius", thick_bond_radius);
         criterion.validate();
         validate_local_damping(local_damping);
+        require_closed("threads", threads, 1.0, 1024.0);
         // Far above any step the cap removes the rolling resistance altogether: 1e6 is 4 decades beyond --fast's 5.
         require_closed("rolling_chatter_step", rolling_chatter_step, 0.0, 1e6);
         if (rolling_chatter && rolling_chatter_step != 0.0)

@@ -42,6 +42,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -55,6 +56,7 @@
 #include "agglo/core/error.hpp"
 #include "agglo/core/materials.hpp"
 #include "agglo/core/particles.hpp"
+#include "agglo/core/thread_pool.hpp"
 #include "agglo/experiments/compression_params.hpp"
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/forces/contact_forces.hpp"
@@ -87,6 +89,7 @@ public:
                          Law law = {})
         : params_(params), law_(law), bond_law_(params.binder), pairs_(1.0), wall_contacts_(1.0) {
         params_.validate();
+        if (params_.threads > 1) pool_ = std::make_unique<thread_pool>(params_.threads);
         if (!std::is_same_v<typename Law::rolling_type, constant_torque_rolling> && params_.rolling_chatter_step != 0.0)
             throw invalid_parameter("rolling_chatter_step", params_.rolling_chatter_step,
                                     "0 (the cap belongs to the constant rolling torque, not to this law)");
@@ -165,7 +168,8 @@ public:
                     cap_rolling_torque_at_chatter_mean(
                         s, params_.rolling_chatter_step > 0.0 ? params_.rolling_chatter_step * rayleigh_time_ : kick,
                         dissipative_);
-            const auto bonded = accumulate_bond_forces(s, bonds_, bond_law_, integrator_.time(), dt());
+            const auto bonded =
+                accumulate_bond_forces(s, bonds_, bond_law_, integrator_.time(), dt(), pool_.get(), &bond_workspace_);
             for (const bond_break& b : bonded.broken) {
                 if (params_.bonded_contacts == bonded_contact_model::excluded)
                     pairs_.include(static_cast<std::uint32_t>(b.i), static_cast<std::uint32_t>(b.j));
@@ -479,6 +483,8 @@ private:
     std::vector<std::uint8_t> broken_flag_;
     dissipative_contact_terms dissipative_;  // this step's dissipative contact forces, per particle
     global_stiffness stiffness_;             // workspace of time_step_rule::stiffness
+    std::unique_ptr<thread_pool> pool_;      // params_.threads > 1 only
+    bond_thread_workspace bond_workspace_;
     std::size_t broken_count_ = 0;
     leapfrog integrator_{1.0};
     double rayleigh_time_ = 0.0, r_min_ = 0.0;

@@ -25,7 +25,8 @@
 // Cost: O(intact bonds) per call, no allocation (the break log grows only when bonds break). Chunks of 256 bonds go
 // through three passes: gather the particles' kinematics into arrays that stay in L1 cache, evaluate the law on
 // them (vectorised and branch-free: breaks are a mask; with AVX2 where the processor has it, bit-identical), scatter
-// forces and torques. The damped variant keeps an
+// forces and torques; with a thread pool the first two run on its threads, chunk by chunk, the scatter in chunk order
+// on the caller (the same bits for any thread count). The damped variant keeps an
 // energy sum and is not vectorised.
 #pragma once
 
@@ -35,11 +36,13 @@
 #include <numbers>
 #include <ranges>
 #include <span>
+#include <vector>
 
 #include "agglo/bonds/bond_state.hpp"
 #include "agglo/bonds/solid_bond.hpp"
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
 
 #if defined(__SSE2__)
@@ -116,6 +119,18 @@ struct bond_chunk {
     // [9] 1/|d|, [10] 1/|n + n_prev|, [11] the break code (0 intact, else the bond_break_criterion bits set).
     alignas(64) double v[12][bond_chunk_size];
 };
+
+}  // namespace detail
+
+// The buffers of the threaded bond driver (one chunk of kinematics and loads per 256 bonds), kept between calls so
+// that a step allocates nothing.
+struct bond_thread_workspace {
+    std::vector<detail::bond_chunk> chunks;
+    std::vector<double> dissipated;
+    std::vector<unsigned char> breaking;
+};
+
+namespace detail {
 
 struct bond_state_access {
     static const auto& i(const bond_state& b) { return b.i_; }
@@ -392,13 +407,52 @@ struct bond_state_access {
     }
 };
 
+// The kinematics of bonds [begin, begin + m) into c (see bond_chunk).
+template <class Positions, class Spins>
+void gather_bond_chunk(const bond_state& bonds, const Positions& x, const Spins& w, std::size_t particles,
+                       std::size_t begin, std::size_t m, bond_chunk& c) {
+    const auto& first = bond_state_access::i(bonds);
+    const auto& second = bond_state_access::j(bonds);
+    for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t a = first[begin + k], b = second[begin + k];
+        if (a >= particles || b >= particles)
+            throw invalid_parameter("state", static_cast<double>(particles), "more particles than the largest bonded index");
+        const vec3& xa = x[a];
+        const vec3& xb = x[b];
+        const vec3& wa = w[a];
+        const vec3& wb = w[b];
+        for (int d = 0; d < 3; ++d) {
+            c.v[d][k] = xa[d] - xb[d];
+            c.v[3 + d][k] = wa[d] + wb[d];
+            c.v[6 + d][k] = wa[d] - wb[d];
+        }
+    }
+}
+
+// The loads of bonds [begin, begin + m), evaluated into c, added to their particles in bond order.
+template <class Forces, class Torques>
+void scatter_bond_chunk(const bond_state& bonds, Forces& f, Torques& torque, std::size_t begin, std::size_t m,
+                        const bond_chunk& c) {
+    const auto& first = bond_state_access::i(bonds);
+    const auto& second = bond_state_access::j(bonds);
+    for (std::size_t k = 0; k < m; ++k) {
+        const std::size_t a = first[begin + k], b = second[begin + k];
+        const vec3 force(c.v[0][k], c.v[1][k], c.v[2][k]);
+        const vec3 arm(c.v[3][k], c.v[4][k], c.v[5][k]);
+        const vec3 moment(c.v[6][k], c.v[7][k], c.v[8][k]);
+        f[a] += force;
+        f[b] -= force;
+        torque[a] += arm + moment;
+        torque[b] += arm - moment;
+    }
+}
+
 template <RotationalState S>
-bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const solid_bond& law, double time, double dt) {
+bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const solid_bond& law, double time, double dt,
+                                          thread_pool* pool, bond_thread_workspace* workspace) {
     require_positive("dt", dt);
     using access = bond_state_access;
     const std::size_t n = bonds.size();
-    const auto& first = access::i(bonds);
-    const auto& second = access::j(bonds);
     auto x = state.positions();
     auto w = state.angular_velocities();
     auto f = state.forces();
@@ -409,37 +463,41 @@ bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const sol
     const double spin_dt = evaluated ? dt : 0.0;
     evaluated = true;
     const bool damped = law.damping_time() > 0.0;
+    const auto evaluate = [&](std::size_t begin, std::size_t m, bond_chunk& c, bool& any) {
+        return damped ? access::evaluate<true>(bonds, law, begin, m, c, spin_dt, dt, any)
+                      : access::evaluate<false>(bonds, law, begin, m, c, spin_dt, dt, any);
+    };
     double dissipated = 0.0;
     bool any_break = false;
-    bond_chunk chunk;
-    for (std::size_t begin = 0; begin < n; begin += bond_chunk_size) {
-        const std::size_t m = std::min(bond_chunk_size, n - begin);
-        for (std::size_t k = 0; k < m; ++k) {
-            const std::size_t a = first[begin + k], b = second[begin + k];
-            if (a >= particles || b >= particles)
-                throw invalid_parameter("state", static_cast<double>(particles),
-                                        "more particles than the largest bonded index");
-            const vec3& xa = x[a];
-            const vec3& xb = x[b];
-            const vec3& wa = w[a];
-            const vec3& wb = w[b];
-            for (int c = 0; c < 3; ++c) {
-                chunk.v[c][k] = xa[c] - xb[c];
-                chunk.v[3 + c][k] = wa[c] + wb[c];
-                chunk.v[6 + c][k] = wa[c] - wb[c];
-            }
+    const std::size_t chunks = (n + bond_chunk_size - 1) / bond_chunk_size;
+    if (pool != nullptr && workspace != nullptr && pool->size() > 1 && chunks > 1) {
+        // Each chunk's gather and law on some thread into its own buffer (the law touches only its chunk's bonds),
+        // then the sums and the scatter in chunk order on this one: the bits of the serial loop below.
+        workspace->chunks.resize(chunks);
+        workspace->dissipated.assign(chunks, 0.0);
+        workspace->breaking.assign(chunks, 0);
+        pool->for_each_index(chunks, [&](std::size_t c) {
+            const std::size_t begin = c * bond_chunk_size, m = std::min(bond_chunk_size, n - begin);
+            gather_bond_chunk(bonds, x, w, particles, begin, m, workspace->chunks[c]);
+            bool any = false;
+            workspace->dissipated[c] = evaluate(begin, m, workspace->chunks[c], any);
+            workspace->breaking[c] = any ? 1 : 0;
+        });
+        for (std::size_t c = 0; c < chunks; ++c) {
+            const std::size_t begin = c * bond_chunk_size, m = std::min(bond_chunk_size, n - begin);
+            dissipated += workspace->dissipated[c];
+            any_break |= workspace->breaking[c] != 0;
+            scatter_bond_chunk(bonds, f, torque, begin, m, workspace->chunks[c]);
         }
-        dissipated += damped ? access::evaluate<true>(bonds, law, begin, m, chunk, spin_dt, dt, any_break)
-                             : access::evaluate<false>(bonds, law, begin, m, chunk, spin_dt, dt, any_break);
-        for (std::size_t k = 0; k < m; ++k) {
-            const std::size_t a = first[begin + k], b = second[begin + k];
-            const vec3 force(chunk.v[0][k], chunk.v[1][k], chunk.v[2][k]);
-            const vec3 arm(chunk.v[3][k], chunk.v[4][k], chunk.v[5][k]);
-            const vec3 moment(chunk.v[6][k], chunk.v[7][k], chunk.v[8][k]);
-            f[a] += force;
-            f[b] -= force;
-            torque[a] += arm + moment;
-            torque[b] += arm - moment;
+    } else {
+        bond_chunk chunk;
+        for (std::size_t begin = 0; begin < n; begin += bond_chunk_size) {
+            const std::size_t m = std::min(bond_chunk_size, n - begin);
+            gather_bond_chunk(bonds, x, w, particles, begin, m, chunk);
+            bool any = false;
+            dissipated += evaluate(begin, m, chunk, any);
+            any_break |= any;
+            scatter_bond_chunk(bonds, f, torque, begin, m, chunk);
         }
     }
     access::dissipated(bonds) += dissipated;
@@ -454,14 +512,17 @@ bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const sol
 
 // Adds the forces and torques of every intact bond to `state` (which must have rotation) at time `time` (s) after a
 // step of `dt` (s), removes the bonds that broke and reports them. The state's forces() and torques() are added to,
-// not overwritten (the integrator zeroes them).
+// not overwritten (the integrator zeroes them). With a `pool` of more than one thread and its `workspace`, the
+// chunks' gathers and laws run on the pool's threads and the sums and scatters stay in chunk order on the calling
+// one: the result is the same, bit for bit, for any number of threads.
 template <class S>
-bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const solid_bond& law, double time, double dt) {
+bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const solid_bond& law, double time, double dt,
+                                          thread_pool* pool = nullptr, bond_thread_workspace* workspace = nullptr) {
     static_assert(RotationalState<S>,
                   "agglo::accumulate_bond_forces: solid bonds exert moments, so the particle state must model "
                   "agglo::RotationalState (angular_velocities(), torques(), inverse_inertias()); for "
                   "agglo::particle_state use particle_state<true>");
-    if constexpr (RotationalState<S>) return detail::accumulate_bond_forces(state, bonds, law, time, dt);
+    if constexpr (RotationalState<S>) return detail::accumulate_bond_forces(state, bonds, law, time, dt, pool, workspace);
     else return {};
 }
 
