@@ -320,9 +320,12 @@ TEST_CASE("compression: the stiffness-based step follows the load, and holds whe
 }
 
 TEST_CASE("compression: a run on 2 or 3 threads gives the bits of the run on one, breaks included") {
-    // The default agglomerate (1246 spheres, 16 chunks of bonds) under a fast wall with weak bonds, so that bonds
-    // break within the 3000 steps and the threaded chunks hold both intact and breaking bonds.
-    const agglo::stochastic_agglomerate agg = agglo::generate_agglomerate(agglo::agglomerate_params{}, 1);
+    // The default agglomerate (1246 spheres, 16 chunks of bonds) with its radii grown by 15 %, so that neighbours
+    // (at least 0.16 of the smaller radius apart as packed) overlap and over a thousand pairs touch from the first
+    // step (the contact pass's blocks hold 64), under a fast wall with weak bonds, so that bonds break within the
+    // 3000 steps and the threaded chunks hold both intact and breaking bonds.
+    agglo::stochastic_agglomerate agg = agglo::generate_agglomerate(agglo::agglomerate_params{}, 1);
+    for (auto& r : agg.spheres.radii) r *= 1.15;
     REQUIRE(agg.bonds.size() > 8 * agglo::detail::bond_chunk_size);
     auto params = fast_params();
     params.wall_speed = 2.0;
@@ -333,6 +336,12 @@ TEST_CASE("compression: a run on 2 or 3 threads gives the bits of the run on one
         for (int k = 0; k < 3000; ++k) run.step();
         return run;
     };
+    std::size_t touching = 0;
+    for (std::size_t i = 0; i < agg.spheres.size(); ++i)
+        for (std::size_t j = i + 1; j < agg.spheres.size(); ++j)
+            touching += (agg.spheres.centres[i] - agg.spheres.centres[j]).norm() <
+                        agg.spheres.radii[i] + agg.spheres.radii[j];
+    REQUIRE(touching > 10 * 64);
     const auto one = run_on(1);
     REQUIRE(one.broken_bonds() > 0);
     for (const unsigned threads : {2u, 3u}) {

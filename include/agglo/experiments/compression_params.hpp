@@ -53,8 +53,8 @@ struct compression_params {
     bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
     // alpha of Cundall's local damping (forces/local_damping.hpp), [0, 1); 0: none, as the paper (MUSEN).
     double local_damping = 0.0;
-    // Threads of the run, [1, 1024]: the bond law runs on them chunk by chunk (forces/bond_forces.hpp), and the
-    // results are the same bits for any count.
+    // Threads of the run, [1, 1024]: the bond law and the contact law between particles run on them, in chunks
+    // (forces/bond_forces.hpp, forces/contact_forces.hpp), and the results are the same bits for any count.
     unsigned threads = 1;
     // Constant-torque rolling only: each particle's rolling torque capped at I |w| / tau with tau this many smallest
     // Rayleigh times (forces/rolling_chatter_mean.hpp); 0: tau is the step itself (the default; uniaxial_compression.hpp

@@ -157,6 +157,8 @@ public:
         integrator_.step(state_, [&](particle_state<true>& s) {
             contact_options options{dt()};
             options.dissipative = &dissipative_;
+            options.pool = pool_.get();
+            options.workspace = &contact_workspace_;
             const auto between = accumulate_contact_forces(s, law_, pairs_, materials_, options);
             const auto on_walls =
                 accumulate_wall_forces(s, law_, std::span<plane_wall>(walls_), wall_contacts_, materials_, options);
@@ -485,6 +487,7 @@ private:
     global_stiffness stiffness_;             // workspace of time_step_rule::stiffness
     std::unique_ptr<thread_pool> pool_;      // params_.threads > 1 only
     bond_thread_workspace bond_workspace_;
+    contact_thread_workspace contact_workspace_;
     std::size_t broken_count_ = 0;
     leapfrog integrator_{1.0};
     double rayleigh_time_ = 0.0, r_min_ = 0.0;

@@ -20,11 +20,14 @@
 // their force and work.
 //
 // Two passes over the pair list: the first streams through the non-excluded candidates computing distances only and
-// collects the touching ones without a branch on the outcome; the second evaluates the law on those, in list order on
-// one thread, so results do not depend on the thread count. Cost: O(P) per step with a few square roots per touching
-// pair; no allocation except when a list grows at a rebuild or after a change of the exclusions.
+// collects the touching ones without a branch on the outcome; the second evaluates the law on those and adds the
+// forces, torques and energies in list order. With a thread pool (contact_options::pool) the laws of blocks of 64
+// touching pairs run on its threads (a pair's history is its own) and the additions stay in list order on the
+// calling thread, so the results do not depend on the thread count. Cost: O(P) per step with a few square roots per
+// touching pair; no allocation except when a list or the threads' workspace grows.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -39,6 +42,7 @@
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/materials.hpp"
+#include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/midpoint_work.hpp"
 #include "agglo/spatial/pair_list.hpp"
@@ -51,6 +55,14 @@ concept ContactState = ParticleState<S> && requires(S& s) {
     { s.radii() } -> ScalarField;
 };
 
+// The buffers of the threaded pair pass: each touching pair's kinematics and result, kept between calls so that a
+// step allocates nothing once they have grown.
+struct contact_thread_workspace {
+    std::vector<contact_kinematics> kinematics;
+    std::vector<contact_result> results;
+    std::vector<unsigned char> evaluated;
+};
+
 struct contact_options {
     double dt = 0.0;  // time step, s, > 0: springs advance by v dt and losses are power x dt
     // Material of each particle (ids into the material_table); empty: every particle is material 0.
@@ -58,6 +70,11 @@ struct contact_options {
     // When set (sized for the particles and emptied each step), the dissipative parts of every contact are also
     // added there, so that their work can be taken with the mid-step velocities (forces/midpoint_work.hpp).
     dissipative_contact_terms* dissipative = nullptr;
+    // When both are set and the pool has more than one thread, the touching pairs' laws run on its threads in
+    // blocks, and their forces, torques and energies are added in pair order on the calling one: the same bits as
+    // without (accumulate_contact_forces).
+    thread_pool* pool = nullptr;
+    contact_thread_workspace* workspace = nullptr;
 };
 
 // Energy terms of one step, J.
@@ -206,17 +223,17 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
     }
 
     const std::span<const index_pair> list = pairs.pairs();
-    for (std::size_t t = 0; t < touching_count; ++t) {
+    // The law of touching pair t (its history is its own), into kin and r; false for two fixed particles.
+    const auto evaluate = [&](std::size_t t, contact_kinematics& kin, contact_result& r) {
         const std::uint32_t k = touching[t];
         const std::uint32_t i = list[k].i, j = list[k].j;
         const double inverse_mass_sum = static_cast<double>(inverse_mass[i]) + static_cast<double>(inverse_mass[j]);
-        if (inverse_mass_sum == 0.0) continue;  // two fixed particles: nothing can move
+        if (inverse_mass_sum == 0.0) return false;  // two fixed particles: nothing can move
         const vec3 separation = x[i] - x[j];
         const double distance = std::sqrt(separation.squaredNorm());
         if (!(distance > 0.0))
             throw numerical_instability("accumulate_contact_forces: particles " + std::to_string(i) + " and " +
                                         std::to_string(j) + " have coincident centres");
-        contact_kinematics kin;
         if constexpr (rotation) {
             auto w = state.angular_velocities();
             auto inverse_inertia = state.inverse_inertias();
@@ -227,7 +244,6 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
                                   vec3::Zero(), inverse_mass[i], inverse_mass[j], 0.0, 0.0);
         }
         const pair_properties& props = ids.empty() ? uniform : materials(ids[i], ids[j]);
-        contact_result r;
         if constexpr (Law::has_history) {
             r = law.template evaluate<rotation>(kin, props, pairs.history(k), dt);
             flags[k] = static_cast<std::uint8_t>(flags[k] | access::contact_flag);
@@ -235,6 +251,11 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
             no_history none_kept;
             r = law.template evaluate<rotation>(kin, props, none_kept, dt);
         }
+        return true;
+    };
+    const auto add = [&](std::size_t t, const contact_kinematics& kin, const contact_result& r) {
+        const std::uint32_t k = touching[t];
+        const std::uint32_t i = list[k].i, j = list[k].j;
         f[i] += r.force;
         f[j] -= r.force;
         if constexpr (rotation) {
@@ -245,6 +266,26 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
         if (options.dissipative != nullptr) options.dissipative->add_pair(i, j, r, kin);
         detail::add_energy(out.energy, r);
         ++out.contacts;
+    };
+    constexpr std::size_t block = 64;
+    const std::size_t blocks = (touching_count + block - 1) / block;
+    if (options.pool != nullptr && options.workspace != nullptr && options.pool->size() > 1 && blocks > 1) {
+        contact_thread_workspace& ws = *options.workspace;
+        ws.kinematics.resize(touching_count);
+        ws.results.resize(touching_count);
+        ws.evaluated.resize(touching_count);
+        options.pool->for_each_index(blocks, [&](std::size_t b) {
+            for (std::size_t t = b * block; t < std::min(touching_count, (b + 1) * block); ++t)
+                ws.evaluated[t] = evaluate(t, ws.kinematics[t], ws.results[t]) ? 1 : 0;
+        });
+        for (std::size_t t = 0; t < touching_count; ++t)
+            if (ws.evaluated[t] != 0) add(t, ws.kinematics[t], ws.results[t]);
+    } else {
+        for (std::size_t t = 0; t < touching_count; ++t) {
+            contact_kinematics kin;
+            contact_result r;
+            if (evaluate(t, kin, r)) add(t, kin, r);
+        }
     }
     return out;
 }
