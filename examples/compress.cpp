@@ -229,7 +229,7 @@ int main(int argc, char** argv) {
     cli.option("--snapshot-interval", "S", "time between VTK snapshots, s (0: none)", &o.snapshot_interval);
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints (0: none)", &o.checkpoint_interval);
     cli.option("--threads", "N", "threads of the run, [1, 1024]: the bond and contact laws run on them; the results "
-               "are the same bits for any count", &o.threads);
+               "are the same bits for any count (not yet faster: docs/benchmarks.md, \"Threads\")", &o.threads);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     try {
         if (!cli.parse(argc, argv)) return 0;
