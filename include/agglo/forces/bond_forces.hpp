@@ -407,10 +407,12 @@ struct bond_state_access {
     }
 };
 
-// The kinematics of bonds [begin, begin + m) into c (see bond_chunk).
+// The kinematics of bonds [begin, begin + m) into c (see bond_chunk). The views are taken by value and both loops
+// always inlined, as the one loop they came from was: as calls taking references, a whole run was 8 % slower.
 template <class Positions, class Spins>
-void gather_bond_chunk(const bond_state& bonds, const Positions& x, const Spins& w, std::size_t particles,
-                       std::size_t begin, std::size_t m, bond_chunk& c) {
+[[gnu::always_inline]] inline void gather_bond_chunk(const bond_state& bonds, Positions x, Spins w,
+                                                     std::size_t particles, std::size_t begin, std::size_t m,
+                                                     bond_chunk& c) {
     const auto& first = bond_state_access::i(bonds);
     const auto& second = bond_state_access::j(bonds);
     for (std::size_t k = 0; k < m; ++k) {
@@ -431,8 +433,8 @@ void gather_bond_chunk(const bond_state& bonds, const Positions& x, const Spins&
 
 // The loads of bonds [begin, begin + m), evaluated into c, added to their particles in bond order.
 template <class Forces, class Torques>
-void scatter_bond_chunk(const bond_state& bonds, Forces& f, Torques& torque, std::size_t begin, std::size_t m,
-                        const bond_chunk& c) {
+[[gnu::always_inline]] inline void scatter_bond_chunk(const bond_state& bonds, Forces f, Torques torque,
+                                                      std::size_t begin, std::size_t m, const bond_chunk& c) {
     const auto& first = bond_state_access::i(bonds);
     const auto& second = bond_state_access::j(bonds);
     for (std::size_t k = 0; k < m; ++k) {
