@@ -23,6 +23,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -64,9 +65,22 @@ int main(int argc, char** argv) {
         const std::string arg = argv[k];
         if (arg == "--smoke") smoke = true;
         else if (arg == "--out" && k + 1 < argc) out = argv[++k];
-        else if (arg == "--repeats" && k + 1 < argc) repeats = std::stoi(argv[++k]);
-        else {
-            fmt::print(stderr, "usage: bench_kernels [--smoke] [--out DIR] [--repeats N]\n");
+        else if (arg == "--repeats" && k + 1 < argc) {
+            const std::string value = argv[++k];
+            const auto [end, problem] = std::from_chars(value.data(), value.data() + value.size(), repeats);
+            if (problem != std::errc() || end != value.data() + value.size() || repeats < 1) {
+                fmt::print(stderr, "bench_kernels: --repeats = {} is invalid; valid range: [1, inf)\n", value);
+                return 2;
+            }
+        }
+        else if (arg == "--help") {
+            fmt::print("usage: bench_kernels [--smoke] [--out DIR] [--repeats N]\n"
+                       "ns per item of the cell-list build, pair-list rebuild and update, wall contacts and leapfrog "
+                       "step on the default agglomerate\n");
+            return 0;
+        } else {
+            fmt::print(stderr, "bench_kernels: unknown option or missing value '{}'\nusage: bench_kernels [--smoke] "
+                       "[--out DIR] [--repeats N]\n", arg);
             return 2;
         }
     }

@@ -129,6 +129,11 @@ struct command {
     [[nodiscard]] bool offline() const { return merging || !compare_folders.empty(); }
 };
 
+// Workers when --workers is 0: the CPUs this process may use, shared among the processes bound to the same ones.
+unsigned default_workers(const agglo::cli::cpu_mask& cpus, unsigned sharing) {
+    return std::max(1u, agglo::cli::cpu_count(cpus) / std::max(1u, sharing));
+}
+
 // Throws on bad input; nothing after --help (printed).
 std::optional<command> parse_command(int argc, char** argv) {
     command c;
@@ -199,7 +204,7 @@ std::optional<command> parse_command(int argc, char** argv) {
     largest.mixing_ratio = 0.0;
     agglo::cli::require_agglomerate_memory(
         largest, agglo::cli::generation_bytes_per_particle + agglo::cli::compression_bytes_per_particle,
-        c.o.workers ? static_cast<unsigned>(c.o.workers) : std::max(1u, std::thread::hardware_concurrency()));
+        c.o.workers ? static_cast<unsigned>(c.o.workers) : default_workers(agglo::cli::usable_cpus(), 1));
     if (!c.o.indices.empty()) {
         try {
             c.only = agglo::study::parse_index_list(c.o.indices, c.settings.count);
@@ -327,10 +332,6 @@ int compare(const command& c) {
     return 0;
 }
 
-// Workers when --workers is 0: the CPUs this process may use, shared among the processes bound to the same ones.
-unsigned default_workers(const agglo::cli::cpu_mask& cpus, unsigned sharing) {
-    return std::max(1u, agglo::cli::cpu_count(cpus) / std::max(1u, sharing));
-}
 
 // Everything of run_options but the workers: folder, shard, checkpoints, stop on SIGINT/SIGTERM, and the progress bar
 // and messages on stderr (every second on a terminal, every minute in a batch log).
