@@ -1,11 +1,17 @@
 // A fixed set of worker threads that runs the items of one loop at a time: for_each_index(count, f) calls f(k) for
-// every k in [0, count), item k on thread k mod size() (the caller's thread is thread 0), and returns when all are
-// done. Which thread runs an item never changes what it computes, so a caller that keeps each item's results apart
-// and combines them in item order gets the same bits for any thread count. The first exception an item throws is
-// rethrown to the caller once every thread has finished. Cost: two condition-variable hand-offs per loop and thread.
+// every k in [0, count) and returns when all are done. Thread t of T (the caller's thread is thread 0) runs the
+// contiguous items [t count / T, (t + 1) count / T), so a loop run every step keeps each item's data on one core.
+// Which thread runs an item never changes what it computes, so a caller that keeps each item's results apart and
+// combines them in item order gets the same bits for any thread count. The first exception an item throws is
+// rethrown to the caller once every thread has finished.
+//
+// Cost: a DEM step runs a few loops of tens of microseconds each, and waking a sleeping thread through the kernel
+// takes about as long (47 us per loop measured on a 2-core virtual machine, docs/benchmarks.md). So the workers spin
+// on an atomic generation counter for up to spin_limit polls (about a millisecond) after each loop, a hand-off of
+// about half a microsecond, and only then sleep on it (std::atomic::wait), so an idle pool costs no CPU.
 #pragma once
 
-#include <condition_variable>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <exception>
@@ -16,7 +22,19 @@
 
 #include "agglo/core/error.hpp"
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace agglo {
+
+namespace detail {
+inline void spin_pause() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+    _mm_pause();
+#endif
+}
+}  // namespace detail
 
 class thread_pool {
 public:
@@ -29,11 +47,9 @@ public:
     thread_pool(const thread_pool&) = delete;
     thread_pool& operator=(const thread_pool&) = delete;
     ~thread_pool() {
-        {
-            const std::lock_guard lock(mutex_);
-            stopping_ = true;
-        }
-        start_.notify_all();
+        stopping_.store(true, std::memory_order_relaxed);
+        generation_.fetch_add(1, std::memory_order_release);
+        generation_.notify_all();
         for (std::thread& w : workers_) w.join();
     }
 
@@ -46,56 +62,60 @@ public:
             return;
         }
         const std::function<void(std::size_t)> job = [&f](std::size_t k) { f(k); };
-        {
-            const std::lock_guard lock(mutex_);
-            job_ = &job;
-            count_ = count;
-            pending_ = workers_.size();
-            error_ = nullptr;
-            ++generation_;
-        }
-        start_.notify_all();
+        job_ = &job;
+        count_ = count;
+        error_ = nullptr;
+        pending_.store(workers_.size(), std::memory_order_relaxed);
+        generation_.fetch_add(1, std::memory_order_release);
+        generation_.notify_all();
         run_share(0);
-        std::unique_lock lock(mutex_);
-        done_.wait(lock, [&] { return pending_ == 0; });
+        for (std::size_t polls = 0;; ++polls) {
+            const std::size_t left = pending_.load(std::memory_order_acquire);
+            if (left == 0) break;
+            if (polls < spin_limit) detail::spin_pause();
+            else pending_.wait(left, std::memory_order_acquire);
+        }
         job_ = nullptr;
         if (error_) std::rethrow_exception(error_);
     }
 
 private:
+    static constexpr std::size_t spin_limit = 1u << 15;
+
     void serve(unsigned thread) {
         std::uint64_t seen = 0;
         for (;;) {
-            {
-                std::unique_lock lock(mutex_);
-                start_.wait(lock, [&] { return stopping_ || generation_ != seen; });
-                if (stopping_) return;
-                seen = generation_;
+            for (std::size_t polls = 0; generation_.load(std::memory_order_acquire) == seen; ++polls) {
+                if (polls < spin_limit) detail::spin_pause();
+                else generation_.wait(seen, std::memory_order_acquire);
             }
+            seen = generation_.load(std::memory_order_acquire);
+            if (stopping_.load(std::memory_order_relaxed)) return;
             run_share(thread);
-            const std::lock_guard lock(mutex_);
-            if (--pending_ == 0) done_.notify_one();
+            if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();
         }
     }
 
-    // Items thread, thread + size(), ...; an exception stops this thread's share and is kept if it is the first.
+    // This thread's contiguous items; an exception stops its share and is kept if it is the first.
     void run_share(unsigned thread) {
+        const std::size_t threads = size();
+        const std::size_t begin = count_ * thread / threads, end = count_ * (thread + 1) / threads;
         try {
-            for (std::size_t k = thread; k < count_; k += size()) (*job_)(k);
+            for (std::size_t k = begin; k < end; ++k) (*job_)(k);
         } catch (...) {
-            const std::lock_guard lock(mutex_);
+            const std::lock_guard lock(error_mutex_);
             if (!error_) error_ = std::current_exception();
         }
     }
 
     std::vector<std::thread> workers_;
-    std::mutex mutex_;
-    std::condition_variable start_, done_;
     const std::function<void(std::size_t)>* job_ = nullptr;
-    std::size_t count_ = 0, pending_ = 0;
-    std::uint64_t generation_ = 0;
+    std::size_t count_ = 0;
     std::exception_ptr error_;
-    bool stopping_ = false;
+    std::mutex error_mutex_;
+    alignas(64) std::atomic<std::uint64_t> generation_{0};
+    alignas(64) std::atomic<std::size_t> pending_{0};
+    std::atomic<bool> stopping_{false};
 };
 
 }  // namespace agglo
