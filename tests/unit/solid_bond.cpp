@@ -7,6 +7,7 @@
 #include <agglo/bonds/bond_state.hpp>
 #include <agglo/bonds/solid_bond.hpp>
 #include <agglo/core/particles.hpp>
+#include <agglo/core/random.hpp>
 #include <agglo/forces/bond_forces.hpp>
 #include <agglo/integrate/leapfrog.hpp>
 
@@ -15,6 +16,8 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <optional>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -360,3 +363,79 @@ TEST_CASE("through the driver, the 2020 criterion breaks a compressed bond only 
         CHECK(-b.samples[at - 1].stretch / length0 < 0.125);
     }
 }
+
+#if AGGLO_DETAIL_BOND_DISPATCH
+TEST_CASE("every instruction set's copy of the bond law gives the same bits, partial chunks and breaks included") {
+    // 150 particles on a jittered cubic grid with random spins and velocities, bonded to their grid neighbours and one
+    // diagonal (461 bonds: a full chunk of 256 and a partial one of 205, which leaves a tail for 2, 4 and 8 lanes), run for 40 steps at a tensile
+    // strength low enough that some bonds break on the way.
+    agglo::sphere_packing spheres;
+    agglo::rng random(7);
+    std::uniform_real_distribution<double> jitter(-0.02e-3, 0.02e-3);
+    const int side = 5, layers = 6;
+    for (int z = 0; z < layers; ++z)
+        for (int y = 0; y < side; ++y)
+            for (int x = 0; x < side; ++x)
+                spheres.push_back(agglo::vec3(x * 1.1e-3 + jitter(random), y * 1.1e-3 + jitter(random),
+                                              z * 1.1e-3 + jitter(random)),
+                                  0.5e-3);
+    std::vector<std::pair<std::size_t, std::size_t>> pairs;
+    const auto index = [&](int x, int y, int z) { return static_cast<std::size_t>((z * side + y) * side + x); };
+    for (int z = 0; z < layers; ++z)
+        for (int y = 0; y < side; ++y)
+            for (int x = 0; x < side; ++x) {
+                if (x + 1 < side) pairs.emplace_back(index(x, y, z), index(x + 1, y, z));
+                if (y + 1 < side) pairs.emplace_back(index(x, y, z), index(x, y + 1, z));
+                if (z + 1 < layers) pairs.emplace_back(index(x, y, z), index(x, y, z + 1));
+                if (x + 1 < side && y + 1 < side) pairs.emplace_back(index(x, y, z), index(x + 1, y + 1, z));
+            }
+    REQUIRE(pairs.size() == 461);
+    std::normal_distribution<double> speed(0.0, 0.05), spin(0.0, 50.0);
+    agglo::particle_state<true> start(spheres, 2500.0);
+    for (std::size_t k = 0; k < start.size(); ++k) {
+        start.velocities()[k] = agglo::vec3(speed(random), speed(random), speed(random));
+        start.angular_velocities()[k] = agglo::vec3(spin(random), spin(random), spin(random));
+    }
+    agglo::solid_bond_parameters weak;
+    weak.tensile_strength = weak.shear_strength = 2e5;
+    const agglo::solid_bond law(weak);
+
+    struct outcome {
+        std::vector<agglo::vec3> positions, spins;
+        std::vector<std::size_t> broken;
+    };
+    const auto run = [&](std::optional<agglo::detail::bond_isa> isa) {
+        agglo::detail::pinned_bond_isa() = isa;
+        agglo::particle_state<true> state = start;
+        agglo::bond_state bonds(state, pairs, std::vector<double>(pairs.size(), 0.2e-3));
+        agglo::leapfrog integrator(1e-7);
+        outcome out;
+        for (int step = 0; step < 40; ++step)
+            integrator.step(state, [&](auto& s) {
+                for (const agglo::bond_break& b : agglo::accumulate_bond_forces(s, bonds, law, integrator.time(),
+                                                                                integrator.dt())
+                                                      .broken)
+                    out.broken.push_back(b.bond);
+            });
+        agglo::detail::pinned_bond_isa().reset();
+        out.positions.assign(state.positions().begin(), state.positions().end());
+        out.spins.assign(state.angular_velocities().begin(), state.angular_velocities().end());
+        return out;
+    };
+    const outcome reference = run(agglo::detail::bond_isa::build);
+    REQUIRE(!reference.broken.empty());
+    REQUIRE(reference.broken.size() < pairs.size() / 2);
+    const agglo::detail::bond_isa best = agglo::detail::processor_bond_isa();
+    for (const agglo::detail::bond_isa isa : {agglo::detail::bond_isa::avx2, agglo::detail::bond_isa::avx512}) {
+        if (static_cast<int>(isa) > static_cast<int>(best)) {
+            WARN("this processor lacks instruction set " << static_cast<int>(isa) << ": its copy is not tested");
+            continue;
+        }
+        INFO("instruction set " << static_cast<int>(isa));
+        const outcome wide = run(isa);
+        CHECK(wide.broken == reference.broken);
+        CHECK(wide.positions == reference.positions);
+        CHECK(wide.spins == reference.spins);
+    }
+}
+#endif

@@ -34,6 +34,7 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
+#include <optional>
 #include <ranges>
 #include <span>
 #include <vector>
@@ -87,24 +88,46 @@ inline void inverse_square_roots(double* x, std::size_t n) noexcept {
     for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
 }
 
+// The instruction set a copy of the bond law is compiled for: the build's, or one chosen at run time.
+enum class bond_isa { build, avx2, avx512 };
+
 // Release builds for generic x86-64 get SSE2 only, two doubles per instruction; the law's loop is arithmetic-bound,
-// so on processors with AVX2 it runs a copy compiled for that (four doubles), chosen once at run time. The copy has
-// no FMA: every lane does the same IEEE operations in the same order as the SSE2 and scalar code, so results are
-// bit for bit the same on every processor.
+// so on processors with AVX-512 or AVX2 it runs a copy compiled for that (eight or four doubles), chosen once at
+// run time. The copies contract nothing into FMA: every lane does the same IEEE operations in the same order as the
+// SSE2 and scalar code, so results are bit for bit the same on every processor.
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(__AVX2__)
 #define AGGLO_DETAIL_BOND_DISPATCH 1
+#if defined(__clang__)
+#define AGGLO_DETAIL_NO_FP_CONTRACT
+#else
+#define AGGLO_DETAIL_NO_FP_CONTRACT gnu::optimize("fp-contract=off")
+#endif
 [[gnu::target("avx2")]] inline void inverse_square_roots_avx2(double* x, std::size_t n) noexcept {
     std::size_t k = 0;
     for (; k + 4 <= n; k += 4)
         _mm256_storeu_pd(x + k, _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sqrt_pd(_mm256_loadu_pd(x + k))));
     for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
 }
-[[nodiscard]] inline bool processor_has_avx2() noexcept {
-    static const bool has = [] {
+[[gnu::target("avx512f")]] inline void inverse_square_roots_avx512(double* x, std::size_t n) noexcept {
+    std::size_t k = 0;
+    for (; k + 8 <= n; k += 8) {
+        const __m512d v = _mm512_loadu_pd(x + k);
+        _mm512_storeu_pd(x + k, _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_mask_sqrt_pd(v, 0xFF, v)));
+    }
+    for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
+}
+[[nodiscard]] inline bond_isa processor_bond_isa() noexcept {
+    static const bond_isa isa = [] {
         __builtin_cpu_init();
-        return __builtin_cpu_supports("avx2") != 0;
+        if (__builtin_cpu_supports("avx512f") != 0) return bond_isa::avx512;
+        return __builtin_cpu_supports("avx2") != 0 ? bond_isa::avx2 : bond_isa::build;
     }();
-    return has;
+    return isa;
+}
+// Lets a test run a narrower copy than the processor's best (empty: the best). Not for use while bonds are evaluated.
+inline std::optional<bond_isa>& pinned_bond_isa() noexcept {
+    static std::optional<bond_isa> pinned;
+    return pinned;
 }
 #else
 #define AGGLO_DETAIL_BOND_DISPATCH 0
@@ -198,13 +221,17 @@ struct bond_state_access {
         double dissipated = 0.0;
         bool default_break = false;
 #if AGGLO_DETAIL_BOND_DISPATCH
-        if constexpr (!Damped)
-            if (processor_has_avx2()) {
-                dissipated = evaluate_avx2(b, law, begin, m, c, spin_dt, dt, default_break);
+        if constexpr (!Damped) {
+            const bond_isa isa = pinned_bond_isa().value_or(processor_bond_isa());
+            if (isa != bond_isa::build) {
+                dissipated = isa == bond_isa::avx512
+                                 ? evaluate_avx512(b, law, begin, m, c, spin_dt, dt, default_break)
+                                 : evaluate_avx2(b, law, begin, m, c, spin_dt, dt, default_break);
                 return finish_breaks(b, law, begin, m, default_break, any_break, dissipated);
             }
+        }
 #endif
-        dissipated = evaluate_kernel<Damped, false>(b, law, begin, m, c, spin_dt, dt, default_break);
+        dissipated = evaluate_kernel<Damped, bond_isa::build>(b, law, begin, m, c, spin_dt, dt, default_break);
         return finish_breaks(b, law, begin, m, default_break, any_break, dissipated);
     }
 
@@ -233,18 +260,29 @@ struct bond_state_access {
     [[gnu::target("avx2")]] static double evaluate_avx2(bond_state& b, const solid_bond& law, std::size_t begin,
                                                         std::size_t m, bond_chunk& c, double spin_dt, double dt,
                                                         bool& any_break) {
-        return evaluate_kernel<false, true>(b, law, begin, m, c, spin_dt, dt, any_break);
+        return evaluate_kernel<false, bond_isa::avx2>(b, law, begin, m, c, spin_dt, dt, any_break);
+    }
+    // AVX-512F brings FMA with it, which GCC would contract the kernel's products and sums into by default (Clang
+    // is told so in the kernel itself).
+    [[gnu::target("avx512f"), AGGLO_DETAIL_NO_FP_CONTRACT]] static double evaluate_avx512(
+        bond_state& b, const solid_bond& law, std::size_t begin, std::size_t m, bond_chunk& c, double spin_dt,
+        double dt, bool& any_break) {
+        return evaluate_kernel<false, bond_isa::avx512>(b, law, begin, m, c, spin_dt, dt, any_break);
     }
 #endif
 
-    // Wide: called from evaluate_avx2, whose instruction set it is compiled with (it is always inlined).
-    template <bool Damped, bool Wide>
+    // Isa: the instruction set of the caller, evaluate_avx2 or evaluate_avx512 (it is always inlined there).
+    template <bool Damped, bond_isa Isa>
     [[gnu::always_inline]] static double evaluate_kernel(bond_state& b, const solid_bond& law, std::size_t begin,
                                                          std::size_t m, bond_chunk& c, double spin_dt, double dt,
                                                          bool& any_break) {
+#if defined(__clang__)
+#pragma clang fp contract(off)
+#endif
         const auto inverse_roots = [](double* x, std::size_t n) {
 #if AGGLO_DETAIL_BOND_DISPATCH
-            if constexpr (Wide) return inverse_square_roots_avx2(x, n);
+            if constexpr (Isa == bond_isa::avx512) return inverse_square_roots_avx512(x, n);
+            if constexpr (Isa == bond_isa::avx2) return inverse_square_roots_avx2(x, n);
 #endif
             inverse_square_roots(x, n);
         };
