@@ -104,16 +104,4 @@ struct compression_sample {
     std::size_t broken_bonds = 0;
 };
 
-struct primary_breakage {
-    bool detected = false;
-    double time = 0.0;               // s
-    double displacement = 0.0;       // m
-    double max_force_before = 0.0;   // N, the largest force on the upper wall up to the breakage
-    double force_at_break = 0.0;     // N, on the upper wall in the step of the breakage
-    double wall_work = 0.0;          // J, up to the breakage
-    std::size_t step = 0;
-    breakage_state fragments;        // volume fractions at the breakage
-    bond_damage damage;              // broken bonds up to the breakage
-};
-
 }  // namespace agglo

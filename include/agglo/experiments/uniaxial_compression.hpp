@@ -11,11 +11,11 @@
 // height, or, when asked, a margin after the primary breakage; a run that blows up is stopped with the cause
 // (integrate/stability_guard.hpp, every 10 steps).
 //
-// Breakage: after every step in which bonds broke, the fragments over the intact bonds are found by union-find and
-// the paper's criterion is evaluated (fragments/breakage_criterion.hpp). The first time it holds is the primary
-// breakage, dated like the break log by the positions the bonds broke on (the start of the step); the maximum wall
-// force up to it is tracked every step (not only at output times), and the breakage energy is the wall work up to
-// that moment.
+// Breakage (fragments/breakage_monitor.hpp): after every step in which bonds broke, the fragments over the intact
+// bonds are found by union-find and the paper's criterion is evaluated (fragments/breakage_criterion.hpp). The first
+// time it holds is the primary breakage, dated like the break log by the positions the bonds broke on (the start of
+// the step); the maximum wall force up to it is tracked every step (not only at output times), and the breakage
+// energy is the wall work up to that moment.
 //
 // The constant rolling torque is capped at I |w| / tau for each particle (forces/rolling_chatter_mean.hpp), tau the
 // step by default: the torque may stop a spin within one step but never reverse it. Integrated without the cap, a
@@ -27,11 +27,11 @@
 //
 // Options beyond the paper's model, off by default: Cundall's local damping (forces/local_damping.hpp).
 //
-// Energy: wall work (+ the energy of contacts switched on at an overlap, see bonded_contact_model) = kinetic +
-// elastic (contacts and bonds) + dissipated (contact and local damping, friction, rolling, bond damping) + the
-// elastic energy released by broken bonds; energy_balance_error() is the relative residual. The contact losses are
-// the work the dissipative forces did with the mid-step velocities (forces/midpoint_work.hpp), what the scheme
-// really removed.
+// Energy (forces/energy_account.hpp): wall work (+ the energy of contacts switched on at an overlap, see
+// bonded_contact_model) = kinetic + elastic (contacts and bonds) + dissipated (contact and local damping, friction,
+// rolling, bond damping) + the elastic energy released by broken bonds; energy_balance_error() is the relative
+// residual. The contact losses are the work the dissipative forces did with the mid-step velocities
+// (forces/midpoint_work.hpp), what the scheme really removed.
 //
 // Cost per step: O(N) integration and list checks, O(contacts) and O(bonds) forces; O(N + bonds) per step with breaks.
 #pragma once
@@ -60,10 +60,10 @@
 #include "agglo/experiments/compression_params.hpp"
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/forces/contact_forces.hpp"
+#include "agglo/forces/energy_account.hpp"
 #include "agglo/forces/local_damping.hpp"
 #include "agglo/forces/rolling_chatter_mean.hpp"
-#include "agglo/fragments/breakage_criterion.hpp"
-#include "agglo/fragments/breakage_measures.hpp"
+#include "agglo/fragments/breakage_monitor.hpp"
 #include "agglo/fragments/fragments.hpp"
 #include "agglo/integrate/leapfrog.hpp"
 #include "agglo/integrate/stability_guard.hpp"
@@ -118,12 +118,9 @@ public:
         pairs_ = pair_list<history>(skin);
         wall_contacts_ = wall_contact_list<history>(skin);
         bonds_ = bond_state(spheres, bonds);
-        for (const bond& b : bonds) {
-            if (params_.bonded_contacts == bonded_contact_model::excluded) pairs_.exclude(b.i, b.j);
-            bond_radius_.push_back(b.radius);
-            bond_volume_.push_back(b.volume);
-        }
-        broken_flag_.assign(bonds.size(), 0);
+        if (params_.bonded_contacts == bonded_contact_model::excluded)
+            for (const bond& b : bonds) pairs_.exclude(b.i, b.j);
+        monitor_ = breakage_monitor(bonds, particle_volume_, params_.criterion, params_.thick_bond_radius);
         rayleigh_time_ = agglo::rayleigh_time(params_.particle, r_min);
         integrator_ = leapfrog(params_.dt_fraction * rayleigh_time_);
         if (params_.time_step == time_step_rule::stiffness) update_time_step();
@@ -172,31 +169,24 @@ public:
                         dissipative_);
             const auto bonded =
                 accumulate_bond_forces(s, bonds_, bond_law_, integrator_.time(), dt(), pool_.get(), &bond_workspace_);
-            for (const bond_break& b : bonded.broken) {
-                if (params_.bonded_contacts == bonded_contact_model::excluded)
+            if (params_.bonded_contacts == bonded_contact_model::excluded)
+                for (const bond_break& b : bonded.broken)
                     pairs_.include(static_cast<std::uint32_t>(b.i), static_cast<std::uint32_t>(b.j));
-                broken_flag_[b.bond] = 1;
-                ++broken_count_;
-            }
             any_break = !bonded.broken.empty();
             if (params_.local_damping > 0.0) apply_local_damping(s, params_.local_damping, kick, dissipative_);
         });
         // The losses the dissipative forces really caused in this step (forces/midpoint_work.hpp).
         const midpoint_losses losses = contact_losses_midpoint(state_, dissipative_, dt(), kick,
-                                                               step_energy.rolling_elastic - energy_.rolling_elastic);
+                                                               step_energy.rolling_elastic - account_.contacts().rolling_elastic);
         step_energy.damping_loss = losses.damping;
         step_energy.friction_loss = losses.slip;
         step_energy.rolling_loss = losses.rolling;
-        energy_.add_step(step_energy);
+        account_.add_step(step_energy, integrator_.steps());
         for (plane_wall& w : walls_) w.advance(dt());
         if (any_break && params_.bonded_contacts == bonded_contact_model::excluded) book_contact_activation();
-        // Overlaps left by the packing (unbonded pairs) store energy before the walls do any work.
-        if (integrator_.steps() == 1) initial_stored_energy_ = energy_.stored();
 
-        if (!breakage_.detected) {
-            max_force_ = std::max(max_force_, upper_force());
-            if (any_break) detect_breakage(time_before, work_before);
-        }
+        monitor_.after_step(state_, bonds_, upper_force(), {time_before, wall_speed() * time_before, work_before},
+                            integrator_.steps());
         if (integrator_.steps() % guard_interval == 0) check_stability();
         if (integrator_.time() + 0.5 * dt() >= next_output_) {
             record_sample();
@@ -207,8 +197,8 @@ public:
     [[nodiscard]] bool finished() const noexcept {
         const double d = displacement();
         if (d >= params_.max_deformation * initial_height_) return true;
-        return params_.stop_after_break && breakage_.detected &&
-               d >= breakage_.displacement + params_.stop_margin * initial_height_;
+        const primary_breakage& b = monitor_.breakage();
+        return params_.stop_after_break && b.detected && d >= b.displacement + params_.stop_margin * initial_height_;
     }
 
     // Runs to the end; `progress(*this)` is called after every recorded sample.
@@ -230,9 +220,9 @@ public:
 
     // Fraction of the planned displacement done, [0, 1].
     [[nodiscard]] double progress_fraction() const noexcept {
-        const double target = params_.stop_after_break && breakage_.detected
-                                  ? std::min(params_.max_deformation,
-                                             breakage_.displacement / initial_height_ + params_.stop_margin)
+        const primary_breakage& b = monitor_.breakage();
+        const double target = params_.stop_after_break && b.detected
+                                  ? std::min(params_.max_deformation, b.displacement / initial_height_ + params_.stop_margin)
                                   : params_.max_deformation;
         return std::min(1.0, displacement() / (target * initial_height_));
     }
@@ -256,12 +246,10 @@ public:
     // Energy now (kinetic, stored, dissipated, released) minus what was there at the start and what the walls put in;
     // energy_balance_error() divides it by the wall work.
     [[nodiscard]] double energy_balance_residual() const {
-        return kinetic_energy() + energy_.stored() + bond_elastic_energy(state_.positions(), bonds_, bond_law_) +
-               energy_.dissipated() + bonds_.dissipated_energy() + bonds_.released_energy() - wall_work() -
-               initial_stored_energy_ - activation_energy_;
+        return account_.residual(kinetic_energy(), state_.positions(), bonds_, bond_law_, wall_work());
     }
     // Elastic energy of contacts switched on by bond breaks at an existing overlap (bonded_contact_model::excluded).
-    [[nodiscard]] double contact_activation_energy() const noexcept { return activation_energy_; }
+    [[nodiscard]] double contact_activation_energy() const noexcept { return account_.activation(); }
     [[nodiscard]] double energy_balance_error() const {
         const double w = wall_work();
         return w > 0.0 ? std::abs(energy_balance_residual()) / w : 0.0;
@@ -269,14 +257,14 @@ public:
 
     [[nodiscard]] const std::vector<compression_sample>& samples() const noexcept { return samples_; }
     [[nodiscard]] std::span<const bond_break> breaks() const noexcept { return bonds_.breaks(); }
-    [[nodiscard]] const primary_breakage& breakage() const noexcept { return breakage_; }
-    [[nodiscard]] double breakage_energy_per_mass() const noexcept { return breakage_.wall_work / mass_; }
-    [[nodiscard]] double deformation_at_break() const noexcept { return breakage_.displacement / initial_height_; }
+    [[nodiscard]] const primary_breakage& breakage() const noexcept { return monitor_.breakage(); }
+    [[nodiscard]] double breakage_energy_per_mass() const noexcept { return breakage().wall_work / mass_; }
+    [[nodiscard]] double deformation_at_break() const noexcept { return breakage().displacement / initial_height_; }
     [[nodiscard]] const particle_state<true>& state() const noexcept { return state_; }
     [[nodiscard]] const bond_state& bonds() const noexcept { return bonds_; }
     [[nodiscard]] std::span<const plane_wall> walls() const noexcept { return walls_; }
-    // The step the next step() takes, s (under time_step_rule::stiffness it changes during the run).
-    // The step the next step() takes, s: the integrator's, the one place it is held.
+    // The step the next step() takes, s: the integrator's, the one place it is held (under
+    // time_step_rule::stiffness it changes during the run).
     [[nodiscard]] double dt() const noexcept { return integrator_.dt(); }
     // The smallest Rayleigh time of the particles, s: what time_step_rule::rayleigh takes dt_fraction of.
     [[nodiscard]] double rayleigh_time() const noexcept { return rayleigh_time_; }
@@ -285,17 +273,17 @@ public:
     [[nodiscard]] double initial_height() const noexcept { return initial_height_; }
     [[nodiscard]] double mass() const noexcept { return mass_; }
     [[nodiscard]] double particle_volume() const noexcept { return particle_volume_; }
-    [[nodiscard]] std::size_t initial_bonds() const noexcept { return broken_flag_.size(); }
-    [[nodiscard]] std::size_t broken_bonds() const noexcept { return broken_count_; }
+    [[nodiscard]] std::size_t initial_bonds() const noexcept { return monitor_.initial_bonds(); }
+    [[nodiscard]] std::size_t broken_bonds() const noexcept { return monitor_.broken_bonds(); }
     [[nodiscard]] const compression_params& params() const noexcept { return params_; }
-    [[nodiscard]] const contact_energy_totals& contact_energy() const noexcept { return energy_; }
+    [[nodiscard]] const contact_energy_totals& contact_energy() const noexcept { return account_.contacts(); }
 
     // The whole state of the run as bytes (io/binary_archive.hpp), sealed by a checksum (io/checksum.hpp).
     // restore() on a run built from the same spheres, bonds and parameters continues exactly where this one was: the
     // same samples, breaks and breakage, bit for bit. Damaged bytes are an error before any value is used.
     [[nodiscard]] std::string checkpoint() const {
         io::binary_writer a;
-        a(checkpoint_magic, static_cast<std::uint64_t>(state_.size()), static_cast<std::uint64_t>(broken_flag_.size()));
+        a(checkpoint_magic, static_cast<std::uint64_t>(state_.size()), static_cast<std::uint64_t>(initial_bonds()));
         archive_state(a, *const_cast<uniaxial_compression*>(this));
         return io::seal(a.bytes());
     }
@@ -303,7 +291,7 @@ public:
         io::binary_reader a(io::unseal(sealed, "checkpoint"));
         std::uint64_t magic = 0, particles = 0, bonds = 0;
         a(magic, particles, bonds);
-        if (magic != checkpoint_magic || particles != state_.size() || bonds != broken_flag_.size())
+        if (magic != checkpoint_magic || particles != state_.size() || bonds != initial_bonds())
             throw error("checkpoint does not belong to this agglomerate and contact law");
         archive_state(a, *this);
         if (!a.at_end()) throw error("checkpoint has trailing data: written by another version");
@@ -311,13 +299,13 @@ public:
 
     // Fragments over the bonds intact now.
     [[nodiscard]] fragment_set current_fragments() const {
-        return find_fragments(state_, intact_pairs());
+        return breakage_monitor::current_fragments(state_, bonds_);
     }
 
 private:
-    // "aglocpr4": the version changes with the default law or the layout, so that a checkpoint is never continued
+    // "aglocpr5": the version changes with the default law or the layout, so that a checkpoint is never continued
     // under another law or read with another layout (docs/design.md, "Runs that are interrupted").
-    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707234ULL ^ sizeof(history);
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707235ULL ^ sizeof(history);
 
     // Positions, velocities and spins (forces are recomputed by every step), the walls, the bonds, the contact
     // histories of the touching pairs keyed by pair, the energy account and the record. The pair lists are rebuilt
@@ -332,9 +320,8 @@ private:
         std::uint64_t steps = run.integrator_.steps();
         double previous_dt = run.integrator_.previous_dt();
         double dt = run.integrator_.dt();
-        a(x, v, w, time, steps, dt, previous_dt, run.walls_, run.bonds_, run.broken_flag_, run.broken_count_,
-          run.energy_, run.max_force_, run.next_output_, run.initial_stored_energy_, run.activation_energy_, run.breaks_booked_,
-          run.samples_, run.breakage_);
+        a(x, v, w, time, steps, dt, previous_dt, run.walls_, run.bonds_, run.monitor_, run.account_, run.next_output_,
+          run.breaks_booked_, run.samples_);
         struct keyed {
             std::uint32_t i, j;
             history h;
@@ -382,15 +369,6 @@ private:
         }
     }
 
-    struct pair_ij {
-        std::size_t i, j;
-    };
-    [[nodiscard]] std::vector<pair_ij> intact_pairs() const {
-        std::vector<pair_ij> out(bonds_.size());
-        for (std::size_t k = 0; k < bonds_.size(); ++k) out[k] = {bonds_.first(k), bonds_.second(k)};
-        return out;
-    }
-
     // A pair whose bond broke in this step is evaluated as a contact from the next step on, at the positions the
     // integrator has just produced: its Hertz energy there, 8/15 E* sqrt(R*) delta^(5/2), is what appears.
     void book_contact_activation() {
@@ -401,30 +379,15 @@ private:
             const double overlap = r[b.i] + r[b.j] - (x[b.i] - x[b.j]).norm();
             if (overlap > 0.0) {
                 const double r_eff = r[b.i] * r[b.j] / (r[b.i] + r[b.j]);
-                activation_energy_ += 8.0 / 15.0 * e_star * std::sqrt(r_eff) * overlap * overlap * std::sqrt(overlap);
+                account_.add_activation(8.0 / 15.0 * e_star * std::sqrt(r_eff) * overlap * overlap * std::sqrt(overlap));
             }
         }
         breaks_booked_ = bonds_.breaks().size();
     }
 
-    void detect_breakage(double time, double work) {
-        const fragment_set fragments = current_fragments();
-        const breakage_state s = evaluate_breakage(fragments, particle_volume_, params_.criterion);
-        if (!s.broken) return;
-        breakage_.detected = true;
-        breakage_.time = time;
-        breakage_.displacement = wall_speed() * time;
-        breakage_.max_force_before = max_force_;
-        breakage_.force_at_break = upper_force();
-        breakage_.wall_work = work;
-        breakage_.step = integrator_.steps();
-        breakage_.fragments = s;
-        breakage_.damage = compute_bond_damage(bond_radius_, bond_volume_, broken_flag_, params_.thick_bond_radius);
-    }
-
     void record_sample() {
         samples_.push_back({integrator_.time(), displacement(), upper_force(), lower_force(), wall_work(),
-                            kinetic_energy(), broken_count_});
+                            kinetic_energy(), broken_bonds()});
     }
 
     // A blow-up stops the run with the cause, never NaN in the outputs: every guard_interval steps the guard
@@ -462,7 +425,7 @@ private:
     // so the energy bound holds for it; an unstable mode breaks that bound long before it throws anything far.
     void check_stability() const {
         const stability_guard_params p;
-        const double available = std::max(0.0, initial_stored_energy_ + wall_work() + activation_energy_);
+        const double available = std::max(0.0, account_.entered(wall_work()));
         try {
             stability_guard(p).check(const_cast<particle_state<true>&>(state_), integrator_.steps(), dt(), available);
         } catch (const numerical_instability& e) {
@@ -481,22 +444,19 @@ private:
     pair_list<history> pairs_;
     wall_contact_list<history> wall_contacts_;
     bond_state bonds_;
-    std::vector<double> bond_radius_, bond_volume_;
-    std::vector<std::uint8_t> broken_flag_;
+    breakage_monitor monitor_;
     dissipative_contact_terms dissipative_;  // this step's dissipative contact forces, per particle
     global_stiffness stiffness_;             // workspace of time_step_rule::stiffness
     std::unique_ptr<thread_pool> pool_;      // params_.threads > 1 only
     bond_thread_workspace bond_workspace_;
     contact_thread_workspace contact_workspace_;
-    std::size_t broken_count_ = 0;
     leapfrog integrator_{1.0};
     double rayleigh_time_ = 0.0, r_min_ = 0.0;
-    contact_energy_totals energy_;
+    energy_account account_;
     double particle_volume_ = 0.0, mass_ = 0.0, initial_height_ = 0.0;
-    double max_force_ = 0.0, next_output_ = 0.0, initial_stored_energy_ = 0.0, activation_energy_ = 0.0;
+    double next_output_ = 0.0;
     std::size_t breaks_booked_ = 0;
     std::vector<compression_sample> samples_;
-    primary_breakage breakage_;
 };
 
 }  // namespace agglo
