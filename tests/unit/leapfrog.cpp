@@ -101,13 +101,6 @@ TEST_CASE("time-step helpers: the paper's Rayleigh step, the bond time and the r
     CHECK(ratio == Approx(2 * (1 - 0.21) / (2 - 0.21)).epsilon(1e-14));
     CHECK(agglo::tangential_rotational_ratio(ratio, 1.0) == Approx(1.7577).epsilon(1e-4));
     CHECK(agglo::bond_time(4.0, 1.0) == Approx(4.0).epsilon(1e-15));
-    // The stiffness-based step for contacts loaded at the wall speed 0.02 m/s between r = 0.25 mm spheres is
-    // limited by the rotational mode and is several times the Rayleigh step (physics.md section 5).
-    const double m = glass.density * agglo::sphere_volume(2.5e-4);
-    const double step = agglo::hertz_critical_step(table(0, 0), 1.25e-4, m / 2, 0.02);
-    const double normal_only = agglo::critical_step(m / 2, agglo::hertz_peak_stiffness(table(0, 0), 1.25e-4, m / 2, 0.02));
-    CHECK(step == Approx(normal_only / 1.7577).epsilon(1e-4));
-    CHECK(step > 3.0 * agglo::rayleigh_time(glass, 2.5e-4));
     CHECK_THROWS_AS(agglo::rayleigh_time(glass, -1.0), agglo::invalid_parameter);
     CHECK_THROWS_AS(agglo::critical_step(1.0, 0.0), agglo::invalid_parameter);
 }

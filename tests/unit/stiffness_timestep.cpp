@@ -217,6 +217,53 @@ TEST_CASE("stiffness step: a user's contact law is stepped by its own springs, b
     CHECK(with_wall == Approx(std::sqrt(m / (2.0 * law.normal.stiffness))).epsilon(1e-12));
 }
 
+namespace {
+
+// Hertz without its closed form, so that the composer must find the impact's overlap from the stored energy.
+struct hertz_without_closed_form {
+    static constexpr bool needs_rotation = false;
+    using history_type = agglo::no_history;
+    static constexpr double range_extension = 0.0;
+
+    [[nodiscard]] agglo::normal_response evaluate(const agglo::contact_kinematics& k,
+                                                  const agglo::pair_properties& p) const noexcept {
+        return agglo::hertz_normal{}.evaluate(k, p);
+    }
+};
+
+}  // namespace
+
+TEST_CASE("impact step: the deepest overlap of an impact from the law, closed or found, and its springs' step") {
+    const agglo::material_table materials(glass, {});
+    const agglo::pair_properties& p = materials(0, 0);
+    const double r = 1.25e-4, m = glass.density * agglo::sphere_volume(2.5e-4) / 2, v = 0.02;
+    // Hertz's closed form, from 1/2 m* v^2 = (8/15) E* sqrt(R*) delta^(5/2) (Johnson 1985, section 11.1).
+    const double delta = std::pow(15.0 * m * v * v / (16.0 * p.effective_youngs_modulus * std::sqrt(r)), 0.4);
+    const agglo::musen_hertz_mindlin hertz_mindlin;
+    CHECK(hertz_mindlin.impact_overlap(p, r, m, v) == Approx(delta).epsilon(1e-14));
+    // Found by bisection on the energy, to its relative width of 1e-12.
+    const agglo::contact_law<hertz_without_closed_form, agglo::none, agglo::mindlin_tangential> found;
+    CHECK(found.impact_overlap(p, r, m, v) == Approx(delta).epsilon(1e-11));
+    // The step: the smaller of 2 sqrt(m*/S_n) and 2 sqrt(m*/(3.5 S_t)), S_n = 2 E* a, S_t = 8 G* a, a = sqrt(R* delta).
+    const double a = std::sqrt(r * delta);
+    const double expected = std::min(2.0 * std::sqrt(m / (2.0 * p.effective_youngs_modulus * a)),
+                                     2.0 * std::sqrt(m / (3.5 * 8.0 * p.effective_shear_modulus * a)));
+    CHECK(agglo::impact_time_step(hertz_mindlin, p, r, m, v) == Approx(expected).epsilon(1e-12));
+    CHECK(agglo::impact_time_step(found, p, r, m, v) == Approx(expected).epsilon(1e-11));
+    // For glass the sliding-rolling mode limits it (3.5 S_t / S_n = 3.09), and it is several times the Rayleigh step
+    // at these loads (physics.md section 5).
+    CHECK(expected == Approx(2.0 * std::sqrt(m / (2.0 * p.effective_youngs_modulus * a)) / 1.7577).epsilon(1e-4));
+    CHECK(expected > 3.0 * agglo::rayleigh_time(glass, 2.5e-4));
+    // A linear spring stops the impact at v sqrt(m*/k), and with no tangential sub-law its step is 2 sqrt(m*/k).
+    const linear_spring_law linear;
+    const double k = linear.normal.stiffness;
+    CHECK(linear.impact_overlap(p, 1e-3, 1e-6, 0.5) == Approx(0.5 * std::sqrt(1e-6 / k)).epsilon(1e-11));
+    CHECK(agglo::impact_time_step(linear, p, 1e-3, 1e-6, 0.5) == Approx(2.0 * std::sqrt(1e-6 / k)).epsilon(1e-14));
+    // An impact the spring cannot stop within R* is bounded at R*.
+    CHECK(linear.impact_overlap(p, 1e-3, 1.0, 1e3) == 1e-3);
+    CHECK_THROWS_AS(agglo::impact_time_step(hertz_mindlin, p, r, m, 0.0), agglo::invalid_parameter);
+}
+
 TEST_CASE("stiffness step: below the measured stability limit of bonded clusters, with contacts, and not far below") {
     // Gershgorin bounds the scalar network's limit below by sqrt(2) x the rule's step; in 3-D the rule is PFC's and
     // Yade's heuristic, so the brute force decides: the measured limit (bisection to 1e-3) must lie above the step,

@@ -109,6 +109,32 @@ template <class T>
 concept tangential_with_limit_choice = requires(const T& t) {
     { t.limit } -> std::convertible_to<coulomb_limit>;
 };
+
+// The overlap at which a normal sub-law stores `energy` (J), for a sub-law with no closed form of its own: the
+// stored energy grows with the overlap, so it is bracketed by doubling from 1e-9 R* and then bisected to a relative
+// width of 1e-12 (about 40 halvings). An overlap past R* is no longer a contact of spheres, and is returned as R*:
+// the bound it gives is then a bound on a contact that cannot stop the impact. Cost: about 70 evaluations.
+template <class Normal>
+[[nodiscard]] double impact_overlap_by_energy(const Normal& normal, const pair_properties& p, double effective_radius,
+                                              double energy) {
+    contact_kinematics k;
+    k.effective_radius = effective_radius;
+    const auto stored = [&](double overlap) {
+        k.overlap = overlap;
+        return normal.evaluate(k, p).energy;
+    };
+    double low = 0.0, high = 1e-9 * effective_radius;
+    while (stored(high) < energy) {
+        low = high;
+        high *= 2.0;
+        if (high >= effective_radius) return effective_radius;
+    }
+    while (high - low > 1e-12 * high) {
+        const double middle = 0.5 * (low + high);
+        (stored(middle) < energy ? low : high) = middle;
+    }
+    return high;
+}
 }  // namespace detail
 
 template <class Normal, class Damping = none, class Tangential = none, class Rolling = none>
@@ -246,6 +272,17 @@ struct contact_law {
         out.normal = normal_part.stiffness;
         if constexpr (!is_none_v<Tangential>) out.shear = tangential.stiffness(k, p, normal_part);
         return out;
+    }
+
+    // The deepest overlap (m) of a head-on impact at `speed` (m/s) of bodies of effective radius (m) and mass (kg)
+    // under the elastic normal force: 1/2 m* v^2 = U(delta_max). The normal sub-law's impact_overlap where it has one
+    // (Hertz: a closed form), else found from the energy its evaluate() reports (detail::impact_overlap_by_energy).
+    [[nodiscard]] double impact_overlap(const pair_properties& p, double effective_radius, double effective_mass,
+                                        double speed) const {
+        if constexpr (requires { normal.impact_overlap(p, effective_radius, effective_mass, speed); })
+            return normal.impact_overlap(p, effective_radius, effective_mass, speed);
+        else
+            return detail::impact_overlap_by_energy(normal, p, effective_radius, 0.5 * effective_mass * speed * speed);
     }
 
     // Elastic energy (J) that a contact's tangential and rolling springs hold in `h`. A contact that separates has

@@ -400,8 +400,8 @@ private:
     // enough that the wall can only deepen the loaded contacts a little in between (at 1 m/s and 1e-7 s steps, 1 um,
     // against overlaps of micrometres under load), rarely enough to cost a few per cent of the force evaluations.
     // Contacts that form in between have no stiffness yet, so the step is also kept below the critical step of an
-    // impact at the fastest closing speed there is (the wall's plus twice the fastest particle's; timestep.hpp,
-    // hertz_critical_step at the smallest sphere): without it the first steps, taken from the soft bonds alone, let
+    // impact at the fastest closing speed there is (the wall's plus twice the fastest particle's; impact_time_step
+    // of the law at the smallest sphere): without it the first steps, taken from the soft bonds alone, let
     // the arriving wall sink into the top sphere. Nor does it exceed the rolling cap's time (rolling_chatter_step).
     static constexpr std::uint64_t stiffness_interval = 10;
     void update_time_step() {
@@ -413,8 +413,8 @@ private:
         const double closing = wall_speed() + 2.0 * std::sqrt(fastest);
         const double m_min = params_.particle.density * sphere_volume(r_min_);
         const double impacts =
-            std::min(hertz_critical_step(materials_(0, 0), 0.5 * r_min_, 0.5 * m_min, closing),
-                     hertz_critical_step(materials_(0, walls_[0].material()), r_min_, m_min, closing));
+            std::min(impact_time_step(law_, materials_(0, 0), 0.5 * r_min_, 0.5 * m_min, closing),
+                     impact_time_step(law_, materials_(0, walls_[0].material()), r_min_, m_min, closing));
         double step = params_.dt_fraction * std::min(springs, impacts);
         if (params_.rolling_chatter_step > 0.0) step = std::min(step, params_.rolling_chatter_step * rayleigh_time_);
         integrator_.set_dt(step);

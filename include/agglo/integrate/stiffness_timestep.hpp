@@ -23,8 +23,8 @@
 // must cover (Yade's default fraction is 0.8).
 // The step follows the overlaps, so a caller recomputes it as the load changes; it is +inf where nothing touches.
 // A contact that forms between two evaluations has no stiffness in the last one, so a caller also keeps the step
-// below that of an impact at the fastest closing speed (timestep.hpp, hertz_critical_step), as uniaxial_compression
-// does.
+// below that of an impact at the fastest closing speed (impact_time_step, from the law's own springs at the
+// impact's deepest overlap), as uniaxial_compression does.
 // Cost: O(N + contacts + bonds) per evaluation.
 #pragma once
 
@@ -41,6 +41,7 @@
 #include "agglo/core/error.hpp"
 #include "agglo/core/materials.hpp"
 #include "agglo/core/vec.hpp"
+#include "agglo/integrate/timestep.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/walls/plane_wall.hpp"
 
@@ -58,6 +59,39 @@ concept bond_law_with_stiffness = requires(const BondLaw& law, double radius, do
     { law.stiffness(radius, length).bending } -> std::convertible_to<double>;
     { law.stiffness(radius, length).torsion } -> std::convertible_to<double>;
 };
+
+template <class Law>
+concept contact_law_with_impact_overlap =
+    requires(const Law& law, const pair_properties& p, double radius, double mass, double speed) {
+        { law.impact_overlap(p, radius, mass, speed) } -> std::convertible_to<double>;
+    };
+
+// The critical step (s) of a contact that forms in a head-on impact at `speed` (m/s) between bodies of effective
+// radius R* (m) and mass m* (kg): the law's springs at the impact's deepest overlap (law.impact_overlap, which
+// contact_law answers for any normal sub-law), and the smaller of critical_step(m*, S_n) and
+// critical_step(m*, 3.5 S_t) (timestep.hpp; 3.5: the coupled sliding-rolling mode of a solid sphere). A rule that
+// evaluates the springs now and then keeps its step below this one for the contacts that form in between.
+template <class Law>
+[[nodiscard]] double impact_time_step(const Law& law, const pair_properties& p, double effective_radius,
+                                      double effective_mass, double speed) {
+    static_assert(contact_law_with_impact_overlap<Law>,
+                  "agglo::impact_time_step: the contact law must answer double impact_overlap(const pair_properties&, "
+                  "double effective_radius, double effective_mass, double speed) const, the deepest overlap of a "
+                  "head-on impact (agglo::contact_law answers it for any normal sub-law)");
+    static_assert(contact_law_with_stiffness<Law>,
+                  "agglo::impact_time_step: the contact law must answer spring_stiffness stiffness(const "
+                  "contact_kinematics&, const pair_properties&) const, its tangent stiffnesses at an overlap");
+    require_positive("effective_radius", effective_radius);
+    require_positive("effective_mass", effective_mass);
+    require_positive("speed", speed);
+    contact_kinematics k;
+    k.effective_radius = effective_radius;
+    k.effective_mass = effective_mass;
+    k.overlap = law.impact_overlap(p, effective_radius, effective_mass, speed);
+    const spring_stiffness springs = law.stiffness(k, p);
+    const double normal = critical_step(effective_mass, springs.normal);
+    return springs.shear > 0.0 ? std::min(normal, critical_step(effective_mass, 3.5 * springs.shear)) : normal;
+}
 
 class global_stiffness {
 public:

@@ -1,4 +1,4 @@
-// Time-step limits for DEM with Hertz contacts and bonds (physics.md section 5). Each function returns a critical
+// Time-step limits for DEM with contacts and bonds (physics.md section 5). Each function returns a critical
 // or characteristic time; the user takes a fraction of it (the paper: dt = 0.1 x the minimum Rayleigh time).
 //
 //   rayleigh_time(material, r)          T_R = pi r sqrt(rho / G) / (0.1631 nu + 0.8766), the time a Rayleigh wave
@@ -9,10 +9,8 @@
 //   tangential_rotational_ratio(kt,kn)  sqrt(3.5 k_t / k_n): how much faster the coupled sliding-rolling mode of a
 //                                       solid sphere (effective mass m / (1 + m r^2 / I) = m / 3.5) oscillates
 //                                       than the normal mode; for Mindlin over Hertz k_t/k_n = 4 G*/E*
-//   hertz_peak_stiffness(...)           S_n at the maximum overlap of an impact at speed v,
-//                                       delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)
-//   hertz_critical_step(...)            the smaller of critical_step(m*, S_n) and critical_step(m*, 3.5 S_t) at
-//                                       that overlap: a stiffness-based step that includes rotation
+// The step of an impact under a given contact law, from that law's springs, is impact_time_step
+// (stiffness_timestep.hpp).
 // Cost: O(1) each (O(N) for the minimum over radii).
 #pragma once
 
@@ -59,30 +57,6 @@ template <std::ranges::input_range Radii>
     require_non_negative("tangential_stiffness", tangential_stiffness);
     require_positive("normal_stiffness", normal_stiffness);
     return std::sqrt(3.5 * tangential_stiffness / normal_stiffness);
-}
-
-// Maximum overlap (m) of a Hertz impact at relative normal speed `speed` (m/s).
-[[nodiscard]] inline double hertz_maximum_overlap(const pair_properties& p, double effective_radius,
-                                                  double effective_mass, double speed) {
-    require_positive("effective_radius", effective_radius);
-    require_positive("effective_mass", effective_mass);
-    require_positive("speed", speed);
-    return std::pow(15.0 * effective_mass * speed * speed /
-                        (16.0 * p.effective_youngs_modulus * std::sqrt(effective_radius)),
-                    0.4);
-}
-
-[[nodiscard]] inline double hertz_peak_stiffness(const pair_properties& p, double effective_radius,
-                                                 double effective_mass, double speed) {
-    const double overlap = hertz_maximum_overlap(p, effective_radius, effective_mass, speed);
-    return 2.0 * p.effective_youngs_modulus * std::sqrt(effective_radius * overlap);
-}
-
-[[nodiscard]] inline double hertz_critical_step(const pair_properties& p, double effective_radius,
-                                                double effective_mass, double speed) {
-    const double normal = hertz_peak_stiffness(p, effective_radius, effective_mass, speed);
-    const double tangential = normal * 4.0 * p.effective_shear_modulus / p.effective_youngs_modulus;
-    return std::min(critical_step(effective_mass, normal), critical_step(effective_mass, 3.5 * tangential));
 }
 
 }  // namespace agglo
