@@ -7,12 +7,20 @@
 //   wall_contacts      accumulate_wall_forces of the full law on the particles pressed 0.1 mm into two walls,
 //                      list update included                                            ns per wall contact
 //   leapfrog_step      one leapfrog step of a rotational state with no forces          ns per particle
+//   pool_handoff       thread_pool(2)::for_each_index of two empty items: what each threaded loop of a step pays
+//                                                                                      ns per loop
+//   line_other_core    a 64-byte line of a 312 KiB buffer (the size of the default agglomerate's bond loads)
+//                      written by the pool's worker and then read and rewritten by the caller: what data that
+//                      crosses cores every step costs                                  ns per line
+//   line_same_core     the same with the caller writing it, for comparison             ns per line
+// The last three need two processors and are left out on one.
 // Each is the median of the repeats, with the minimum beside it; DIR/bench_kernels.csv holds the same.
 //
 // usage: bench_kernels [--smoke] [--out DIR] [--repeats N]
 #include <agglo/contact/presets.hpp>
 #include <agglo/core/materials.hpp>
 #include <agglo/core/particles.hpp>
+#include <agglo/core/thread_pool.hpp>
 #include <agglo/forces/contact_forces.hpp>
 #include <agglo/integrate/leapfrog.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
@@ -32,6 +40,7 @@
 #include <limits>
 #include <span>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -76,7 +85,8 @@ int main(int argc, char** argv) {
         else if (arg == "--help") {
             fmt::print("usage: bench_kernels [--smoke] [--out DIR] [--repeats N]\n"
                        "ns per item of the cell-list build, pair-list rebuild and update, wall contacts and leapfrog "
-                       "step on the default agglomerate\n");
+                       "step on the default agglomerate, and of the thread pool's hand-off and of data that crosses "
+                       "cores\n");
             return 0;
         } else {
             fmt::print(stderr, "bench_kernels: unknown option or missing value '{}'\nusage: bench_kernels [--smoke] "
@@ -138,6 +148,27 @@ int main(int argc, char** argv) {
         agglo::leapfrog integrator(2.7e-8);
         results.push_back(time_kernel("leapfrog_step", n, 100 * scale, repeats,
                                       [&] { integrator.step(free_state, [](auto&) {}); }));
+
+        if (std::thread::hardware_concurrency() >= 2) {
+            agglo::thread_pool pool(2);
+            volatile std::size_t sink = 0;
+            results.push_back(time_kernel("pool_handoff", 1.0, 1000 * scale, repeats, [&] {
+                pool.for_each_index(2, [&](std::size_t k) { sink = sink + k; });
+            }));
+            constexpr std::size_t lines = 312 * 1024 / 64;
+            std::vector<double> buffer(8 * lines, 1.0);
+            const auto touch = [&](std::size_t writer) {
+                pool.for_each_index(2, [&](std::size_t k) {
+                    if (k == writer)
+                        for (double& x : buffer) x += 1.0;
+                });
+                for (double& x : buffer) x *= 0.5;
+            };
+            results.push_back(time_kernel("line_other_core", static_cast<double>(lines), 10 * scale, repeats,
+                                          [&] { touch(1); }));
+            results.push_back(time_kernel("line_same_core", static_cast<double>(lines), 10 * scale, repeats,
+                                          [&] { touch(0); }));
+        }
 
         fmt::print("bench_kernels: the default agglomerate ({} particles), median of {} repeats (minimum)\n",
                    spheres.size(), repeats);
