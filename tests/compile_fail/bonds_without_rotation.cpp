@@ -1,6 +1,7 @@
 // expect: RotationalState
 // Solid bonds carry moments, so a state without spins and torques must be refused with a message.
 #include <agglo/bonds/bond_state.hpp>
+#include <agglo/bonds/solid_bond.hpp>
 #include <agglo/core/particles.hpp>
 #include <agglo/forces/bond_forces.hpp>
 

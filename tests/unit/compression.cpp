@@ -326,7 +326,7 @@ TEST_CASE("compression: a run on 2 or 3 threads gives the bits of the run on one
     // 3000 steps and the threaded chunks hold both intact and breaking bonds.
     agglo::stochastic_agglomerate agg = agglo::generate_agglomerate(agglo::agglomerate_params{}, 1);
     for (auto& r : agg.spheres.radii) r *= 1.15;
-    REQUIRE(agg.bonds.size() > 8 * agglo::detail::bond_chunk_size);
+    REQUIRE(agg.bonds.size() > 8 * agglo::bond_chunk_size);
     auto params = fast_params();
     params.wall_speed = 2.0;
     params.binder.tensile_strength = params.binder.shear_strength = 2e5;

@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "agglo/bonds/bond_chunk.hpp"
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/vec.hpp"
@@ -128,6 +129,19 @@ public:
     // J: total elastic energy the broken bonds carried away, and total dissipated by bond damping.
     [[nodiscard]] double released_energy() const noexcept { return released_energy_; }
     [[nodiscard]] double dissipated_energy() const noexcept { return dissipated_energy_; }
+
+    // The stored state of bonds from `begin` on, for a bond law evaluating a chunk of them (bonds/bond_chunk.hpp).
+    [[nodiscard]] bond_chunk_state chunk_state(std::size_t begin) noexcept {
+        return {radius_.data() + begin,
+                length0_.data() + begin,
+                area_over_length0_.data() + begin,
+                {previous_[0].data() + begin, previous_[1].data() + begin, previous_[2].data() + begin},
+                inverse_previous_length_.data() + begin,
+                {shear_[0].data() + begin, shear_[1].data() + begin, shear_[2].data() + begin},
+                {bend_[0].data() + begin, bend_[1].data() + begin, bend_[2].data() + begin},
+                twist_.data() + begin,
+                break_code_.data() + begin};
+    }
 
     // Every member, for checkpoints (io/binary_archive.hpp): restoring gives back exactly this state.
     template <class Archive>

@@ -9,7 +9,8 @@
 //     torsion k_tor = G_b J / L0 (N m/rad),   bending k_bend = E_b I / L0 (N m/rad).
 // The normal force follows the total stretch, F_n = k_n (L - L0) (positive in tension, pulling the particles
 // together); the shear force and the bending and twisting moments are incremental (accumulated from the relative
-// motion at the bond and turned with it; the update itself lives in forces/bond_forces.hpp).
+// motion at the bond and turned with it): evaluate() updates them for a chunk of bonds, with the kernel of
+// bonds/detail/solid_bond_kernel.hpp, which forces/bond_forces.hpp drives.
 // Break criterion (bond_failure::potyondy_cundall, the default: Potyondy & Cundall Eq. 12, as in MUSEN today):
 //     sigma = F_n / A + |M_bend| R_b / I >= sigma_c    (tensile; a compressed bond has F_n < 0 here)
 //     tau   = |F_t| / A + |M_twist| R_b / J >= tau_c   (shear)
@@ -20,12 +21,15 @@
 // Elastic energy stored in a bond:
 //     U = k_n (L - L0)^2 / 2 + |F_t|^2 / (2 k_t) + M_twist^2 / (2 k_tor) + |M_bend|^2 / (2 k_bend).
 // Optional stiffness-proportional damping with time constant beta adds -beta k u for each mode (u its relative
-// rate); MUSEN's bond has none, hence the default beta = 0. Every function here is O(1).
+// rate); MUSEN's bond has none, hence the default beta = 0. Every function here is O(1), evaluate() O(bonds).
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <numbers>
 
+#include "agglo/bonds/bond_chunk.hpp"
+#include "agglo/bonds/detail/solid_bond_kernel.hpp"
 #include "agglo/core/error.hpp"
 
 namespace agglo {
@@ -133,7 +137,54 @@ public:
                       twisting_moment * twisting_moment / k.torsion + bending_moment_sq / k.bending);
     }
 
+    // The law on m <= bond_chunk_size bonds (bonds/bond_chunk.hpp): their kinematics in c, their stored state in s,
+    // `spin_dt` the time since their last evaluation (0 on the first), `dt` the step (s). Leaves the loads in c,
+    // updates the stored state and the break codes, sets any_break when one of the bonds is to break, and returns
+    // the energy damping dissipated (J). The physics and its order of accuracy: bonds/detail/solid_bond_kernel.hpp.
+    double evaluate(const bond_chunk_state& s, std::size_t m, bond_chunk& c, double spin_dt, double dt,
+                    bool& any_break) const {
+        const detail::solid_bond_constants constants{youngs_modulus(), shear_modulus(), tensile_strength(),
+                                                     shear_strength(), damping_time()};
+        double dissipated = 0.0;
+        bool default_break = false;
+        if (damping_time() > 0.0) {
+            dissipated =
+                detail::solid_bond_kernel<true, detail::bond_isa::build>(constants, s, m, c, spin_dt, dt, default_break);
+        } else {
+#if AGGLO_DETAIL_BOND_DISPATCH
+            const detail::bond_isa isa = detail::pinned_bond_isa().value_or(detail::processor_bond_isa());
+            if (isa == detail::bond_isa::avx512)
+                dissipated = detail::solid_bond_kernel_avx512(constants, s, m, c, spin_dt, dt, default_break);
+            else if (isa == detail::bond_isa::avx2)
+                dissipated = detail::solid_bond_kernel_avx2(constants, s, m, c, spin_dt, dt, default_break);
+            else
+#endif
+                dissipated = detail::solid_bond_kernel<false, detail::bond_isa::build>(constants, s, m, c, spin_dt, dt,
+                                                                                     default_break);
+        }
+        finish_breaks(s, m, default_break, any_break);
+        return dissipated;
+    }
+
 private:
+    // The kernel codes the default criterion; another one recodes the chunk from the springs the kernel has stored
+    // (shear force, bending and twisting moments, and 1 / L), so that the default pays nothing for it.
+    void finish_breaks(const bond_chunk_state& s, std::size_t m, bool default_break, bool& any_break) const {
+        if (p_.failure == bond_failure::potyondy_cundall) {
+            any_break |= default_break;
+            return;
+        }
+        for (std::size_t k = 0; k < m; ++k) {
+            const double stretch = 1.0 / s.inverse_previous_length[k] - s.length0[k];
+            const double shear = std::hypot(s.shear[0][k], s.shear[1][k], s.shear[2][k]);
+            const double bend = std::hypot(s.bend[0][k], s.bend[1][k], s.bend[2][k]);
+            const int code = musen_2020_break_code(s.radius[k], stretch, youngs_modulus() * s.area_over_length0[k],
+                                                   shear, bend, std::abs(s.twist[k]));
+            s.break_code[k] = static_cast<double>(code);
+            any_break |= code != 0;
+        }
+    }
+
     solid_bond_parameters p_;
 };
 

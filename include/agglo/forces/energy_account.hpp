@@ -11,7 +11,6 @@
 #include <cstdint>
 
 #include "agglo/bonds/bond_state.hpp"
-#include "agglo/bonds/solid_bond.hpp"
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/forces/contact_forces.hpp"
 
@@ -34,9 +33,9 @@ public:
     [[nodiscard]] double entered(double wall_work) const noexcept { return opening_ + wall_work + activation_; }
 
     // Kinetic energy `kinetic` (J) and the bonds at `positions`, the positions they were last evaluated at.
-    template <class Positions>
+    template <class Positions, class BondLaw>
     [[nodiscard]] double residual(double kinetic, const Positions& positions, const bond_state& bonds,
-                                  const solid_bond& bond_law, double wall_work) const {
+                                  const BondLaw& bond_law, double wall_work) const {
         return kinetic + contacts_.stored() + bond_elastic_energy(positions, bonds, bond_law) + contacts_.dissipated() +
                bonds.dissipated_energy() + bonds.released_energy() - wall_work - opening_ - activation_;
     }
