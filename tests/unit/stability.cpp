@@ -78,7 +78,7 @@ TEST_CASE("the guard passes a healthy state and names every kind of non-finite v
         {"non-finite torque of particle 1", [](agglo::particle_state<true>& st, double v) { st.torques()[1].x() = v; }},
     };
     for (const injected& c : cases) {
-        for (const double bad : {nan, inf}) {
+        for (const double bad : {nan, inf, -inf}) {
             agglo::particle_state<true> t = two_spheres();
             c.poison(t, bad);
             const std::string message = guard_message(guard, t, energy);
@@ -89,6 +89,12 @@ TEST_CASE("the guard passes a healthy state and names every kind of non-finite v
             CHECK(message.find("try dt = 2e-08 s") != std::string::npos);
         }
     }
+    // The largest and the smallest finite values are finite.
+    agglo::particle_state<true> extreme = two_spheres();
+    extreme.positions()[1].y() = std::numeric_limits<double>::max();
+    extreme.forces()[0].x() = -std::numeric_limits<double>::max();
+    extreme.torques()[1].z() = std::numeric_limits<double>::denorm_min();
+    CHECK_NOTHROW(guard.check(extreme, 0, 1e-8, energy));
 }
 
 TEST_CASE("the guard stops runaway kinetic energy and escaped particles, and checks its parameters") {

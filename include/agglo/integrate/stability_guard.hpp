@@ -18,6 +18,8 @@
 // passes; calling it every 100 steps costs well under 1 % of a contact or bond step.
 #pragma once
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -92,17 +94,24 @@ public:
         auto v = state.velocities();
         auto f = state.forces();
         const std::size_t n = std::ranges::size(x);
-        for (std::size_t i = 0; i < n; ++i) {
-            check_finite(x[i], "position", "m", i, step, dt);
-            check_finite(v[i], "velocity", "m/s", i, step, dt);
-            check_finite(f[i], "force", "N", i, step, dt);
-        }
-        if constexpr (RotationalState<S>) {
-            auto w = state.angular_velocities();
-            auto t = state.torques();
+        // One pass that only asks whether anything is non-finite, in integer operations that vectorise; the
+        // particle-by-particle pass that names the first offender runs only when it answers yes.
+        bool suspect = any_non_finite(x) || any_non_finite(v) || any_non_finite(f);
+        if constexpr (RotationalState<S>)
+            suspect = suspect || any_non_finite(state.angular_velocities()) || any_non_finite(state.torques());
+        if (suspect) {
             for (std::size_t i = 0; i < n; ++i) {
-                check_finite(w[i], "angular velocity", "rad/s", i, step, dt);
-                check_finite(t[i], "torque", "N m", i, step, dt);
+                check_finite(x[i], "position", "m", i, step, dt);
+                check_finite(v[i], "velocity", "m/s", i, step, dt);
+                check_finite(f[i], "force", "N", i, step, dt);
+            }
+            if constexpr (RotationalState<S>) {
+                auto w = state.angular_velocities();
+                auto t = state.torques();
+                for (std::size_t i = 0; i < n; ++i) {
+                    check_finite(w[i], "angular velocity", "rad/s", i, step, dt);
+                    check_finite(t[i], "torque", "N m", i, step, dt);
+                }
             }
         }
         if (std::isfinite(p_.escape_radius)) {
@@ -132,6 +141,18 @@ public:
     }
 
 private:
+    // True when a component of a vector of `values` is infinite or NaN: its exponent bits are all set.
+    template <class Values>
+    [[nodiscard]] static bool any_non_finite(const Values& values) noexcept {
+        constexpr std::uint64_t exponent = 0x7ff0000000000000ULL;
+        std::uint64_t worst = 0;
+        for (const auto& value : values) {
+            const vec3 c(value);
+            for (int d = 0; d < 3; ++d) worst = std::max(worst, std::bit_cast<std::uint64_t>(c[d]) & exponent);
+        }
+        return worst == exponent;
+    }
+
     void check_finite(const vec3& value, const char* what, const char* unit, std::size_t i, std::uint64_t step,
                       double dt) const {
         if (value.allFinite()) return;
