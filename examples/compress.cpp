@@ -8,8 +8,8 @@
 #include <agglo/io/plot.hpp>
 #include <agglo/io/vtk.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
-#include <agglo/model_io/agglomerate_files.hpp>
-#include <agglo/model_io/result_fields.hpp>
+#include <agglo/app/model_io/agglomerate_files.hpp>
+#include <agglo/app/model_io/result_fields.hpp>
 
 #include <algorithm>
 #include <chrono>

@@ -2,8 +2,8 @@
 // network of an existing packing (--packing). Writes particles.csv, bonds.csv, agglomerate.vtk and summary.json.
 #include <agglo/io/json.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
-#include <agglo/model_io/agglomerate_files.hpp>
-#include <agglo/model_io/result_fields.hpp>
+#include <agglo/app/model_io/agglomerate_files.hpp>
+#include <agglo/app/model_io/result_fields.hpp>
 
 #include <cstdio>
 #include <filesystem>

@@ -3,14 +3,14 @@
 // 9, 10 and 11 as PNG and a report beside the paper's numbers. Runs on all cores, resumes where it was killed,
 // splits into shards (--shard K --shards M) that --merge joins, and, built with MPI, runs one study across the ranks
 // of mpirun (common/mpi_study.hpp). --compare REF CANDIDATE puts two finished studies of the same agglomerates side by
-// side (study/study_comparison.hpp).
+// side (app/study/study_comparison.hpp).
 #include <agglo/io/atomic_file.hpp>
 #include <agglo/io/csv.hpp>
 #include <agglo/io/json.hpp>
-#include <agglo/study/study_comparison.hpp>
-#include <agglo/study/study_outputs.hpp>
-#include <agglo/study/study_runner.hpp>
-#include <agglo/study/study_settings.hpp>
+#include <agglo/app/study/study_comparison.hpp>
+#include <agglo/app/study/study_outputs.hpp>
+#include <agglo/app/study/study_runner.hpp>
+#include <agglo/app/study/study_settings.hpp>
 
 #include <algorithm>
 #include <chrono>

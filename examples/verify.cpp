@@ -1,12 +1,12 @@
-// agglo-verify: runs the standard verification suite (agglo/verification/suite.hpp) and writes, into --out DIR,
+// agglo-verify: runs the standard verification suite (agglo/app/verification/suite.hpp) and writes, into --out DIR,
 // verification.json (one object per check and compared quantity), one CSV per data table, PNG figures and a
 // Markdown summary (summary.md). Exits 0 when every check passes, 1 when one fails, 2 on bad usage or an error.
 #include <agglo/io/atomic_file.hpp>
 #include <agglo/io/plot.hpp>
-#include <agglo/verification/report.hpp>
+#include <agglo/app/verification/report.hpp>
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
-#include <agglo/verification/compression_work_precision.hpp>
-#include <agglo/verification/suite.hpp>
+#include <agglo/app/verification/compression_work_precision.hpp>
+#include <agglo/app/verification/suite.hpp>
 
 #include <chrono>
 #include <cmath>

@@ -212,6 +212,8 @@ endif()
 # The floors of include/agglo: no header includes one above it or beside it (docs/design.md, "Floors").
 add_test(NAME "layering: no include goes up or sideways"
   COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+add_test(NAME "umbrella: agglo.hpp includes every library header that needs only Eigen and nanoflann"
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include -P ${CMAKE_CURRENT_SOURCE_DIR}/umbrella.cmake)
 add_test(NAME "layering: an include that goes up is refused, naming it"
   COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/layering
           -DLAYERING=${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake -P ${CMAKE_CURRENT_SOURCE_DIR}/layering_refuses.cmake)

@@ -14,8 +14,8 @@ set(floors
   "integrate"
   "fragments stats"
   "microstructure experiments"
-  "model_io"
-  "study verification"
+  "app/model_io"
+  "app/study app/verification"
   "agglo.hpp")
 
 # Sets floor_of and entry_of for a path relative to include/agglo; both empty when no entry holds it.

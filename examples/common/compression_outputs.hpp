@@ -16,8 +16,8 @@
 #include <agglo/io/csv.hpp>
 #include <agglo/io/json.hpp>
 #include <agglo/io/plot.hpp>
-#include <agglo/model_io/result_fields.hpp>
-#include <agglo/verification/compression_work_precision.hpp>
+#include <agglo/app/model_io/result_fields.hpp>
+#include <agglo/app/verification/compression_work_precision.hpp>
 
 namespace agglo::cli {
 

@@ -39,7 +39,7 @@
 #include <fmt/format.h>
 
 #include <agglo/core/progress.hpp>
-#include <agglo/study/study_runner.hpp>
+#include <agglo/app/study/study_runner.hpp>
 
 #include "cpus.hpp"
 

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
-#include <agglo/model_io/agglomerate_files.hpp>
+#include <agglo/app/model_io/agglomerate_files.hpp>
 
 #include <filesystem>
 #include <string>

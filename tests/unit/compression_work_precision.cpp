@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <agglo/microstructure/stochastic_agglomerate.hpp>
-#include <agglo/verification/compression_work_precision.hpp>
+#include <agglo/app/verification/compression_work_precision.hpp>
 
 #include "small_agglomerate.hpp"
 

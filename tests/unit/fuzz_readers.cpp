@@ -10,10 +10,10 @@
 #include <agglo/experiments/uniaxial_compression.hpp>
 #include <agglo/io/checksum.hpp>
 #include <agglo/io/json.hpp>
-#include <agglo/model_io/agglomerate_files.hpp>
-#include <agglo/study/study_agglomerate.hpp>
-#include <agglo/study/study_merge.hpp>
-#include <agglo/study/study_runner.hpp>
+#include <agglo/app/model_io/agglomerate_files.hpp>
+#include <agglo/app/study/study_agglomerate.hpp>
+#include <agglo/app/study/study_merge.hpp>
+#include <agglo/app/study/study_runner.hpp>
 
 #include <array>
 #include <cmath>

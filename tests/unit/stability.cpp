@@ -13,7 +13,7 @@
 #include <agglo/integrate/stiffness_timestep.hpp>
 #include <agglo/integrate/timestep.hpp>
 #include <agglo/spatial/pair_list.hpp>
-#include <agglo/verification/stability.hpp>
+#include <agglo/app/verification/stability.hpp>
 
 #include <cmath>
 #include <limits>

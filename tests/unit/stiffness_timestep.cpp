@@ -15,8 +15,8 @@
 #include <agglo/integrate/stiffness_timestep.hpp>
 #include <agglo/integrate/timestep.hpp>
 #include <agglo/spatial/pair_list.hpp>
-#include <agglo/verification/integrator.hpp>
-#include <agglo/verification/stability.hpp>
+#include <agglo/app/verification/integrator.hpp>
+#include <agglo/app/verification/stability.hpp>
 
 #include <cmath>
 #include <numbers>

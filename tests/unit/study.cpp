@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 
-#include <agglo/study/study_outputs.hpp>
-#include <agglo/study/study_plan.hpp>
-#include <agglo/study/study_runner.hpp>
+#include <agglo/app/study/study_outputs.hpp>
+#include <agglo/app/study/study_plan.hpp>
+#include <agglo/app/study/study_runner.hpp>
 
 #include <atomic>
 #include <cmath>

@@ -5,7 +5,7 @@
 // units of the whole study's band error.
 #include <catch2/catch.hpp>
 
-#include <agglo/study/study_comparison.hpp>
+#include <agglo/app/study/study_comparison.hpp>
 
 #include <fmt/format.h>
 

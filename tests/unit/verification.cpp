@@ -1,12 +1,12 @@
-// The fast subset of agglo-verify's standard checks (agglo/verification/*.hpp), asserted record by record: each
+// The fast subset of agglo-verify's standard checks (agglo/app/verification/*.hpp), asserted record by record: each
 // record carries its expected value, source and justified tolerance, so a failure prints what was compared.
 #include <catch2/catch.hpp>
 
-#include <agglo/verification/bonds.hpp>
-#include <agglo/verification/chung_ooi.hpp>
-#include <agglo/verification/integrator.hpp>
-#include <agglo/verification/record.hpp>
-#include <agglo/verification/report.hpp>
+#include <agglo/app/verification/bonds.hpp>
+#include <agglo/app/verification/chung_ooi.hpp>
+#include <agglo/app/verification/integrator.hpp>
+#include <agglo/app/verification/record.hpp>
+#include <agglo/app/verification/report.hpp>
 
 #include <cmath>
 #include <string>

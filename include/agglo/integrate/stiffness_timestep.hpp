@@ -11,7 +11,7 @@
 // Gershgorin's theorem on M^-1 K bounds its largest eigenvalue by max_i 2 K_i / m_i, so leapfrog (stable iff
 // omega dt < 2) is stable below sqrt(2) min_i sqrt(m_i / K_i): this rule keeps a margin of sqrt(2) there. In 3-D, with
 // the shear-rotation coupling, the per-axis sums are the heuristic of PFC and Yade; tests compare the rule with the
-// measured limit of bonded clusters (verification/stability.hpp).
+// measured limit of bonded clusters (app/verification/stability.hpp).
 //
 // The springs are the laws' own: a bond's four stiffnesses from its law (bond_law.stiffness(radius, reference
 // length), bonds/solid_bond.hpp), a contact's tangent stiffnesses at its present overlap from its contact law

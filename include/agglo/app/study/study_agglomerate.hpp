@@ -23,10 +23,10 @@
 #include "agglo/io/binary_archive.hpp"
 #include "agglo/io/checksum.hpp"
 #include "agglo/microstructure/stochastic_agglomerate.hpp"
-#include "agglo/model_io/result_fields.hpp"
-#include "agglo/study/study_plan.hpp"
-#include "agglo/study/study_record.hpp"
-#include "agglo/study/study_settings.hpp"
+#include "agglo/app/model_io/result_fields.hpp"
+#include "agglo/app/study/study_plan.hpp"
+#include "agglo/app/study/study_record.hpp"
+#include "agglo/app/study/study_settings.hpp"
 
 namespace agglo::study {
 

@@ -43,7 +43,7 @@
 #include "agglo/core/linear_interpolation.hpp"
 #include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/microstructure/stochastic_agglomerate.hpp"
-#include "agglo/verification/record.hpp"
+#include "agglo/app/verification/record.hpp"
 
 namespace agglo::verification {
 

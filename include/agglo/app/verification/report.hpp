@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 
 #include "agglo/io/json.hpp"
-#include "agglo/verification/record.hpp"
+#include "agglo/app/verification/record.hpp"
 
 namespace agglo::verification {
 

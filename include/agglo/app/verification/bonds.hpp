@@ -44,7 +44,7 @@
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/integrate/leapfrog.hpp"
-#include "agglo/verification/record.hpp"
+#include "agglo/app/verification/record.hpp"
 
 namespace agglo::verification {
 

@@ -20,8 +20,8 @@
 #include "agglo/io/atomic_file.hpp"
 #include "agglo/io/csv.hpp"
 #include "agglo/io/json.hpp"
-#include "agglo/study/study_record.hpp"
-#include "agglo/study/study_settings.hpp"
+#include "agglo/app/study/study_record.hpp"
+#include "agglo/app/study/study_settings.hpp"
 
 namespace agglo::study {
 

@@ -20,12 +20,12 @@
 #include <string>
 #include <vector>
 
-#include "agglo/verification/bonds.hpp"
-#include "agglo/verification/chung_ooi.hpp"
-#include "agglo/verification/integrator.hpp"
-#include "agglo/verification/record.hpp"
-#include "agglo/verification/stability.hpp"
-#include "agglo/verification/work_precision.hpp"
+#include "agglo/app/verification/bonds.hpp"
+#include "agglo/app/verification/chung_ooi.hpp"
+#include "agglo/app/verification/integrator.hpp"
+#include "agglo/app/verification/record.hpp"
+#include "agglo/app/verification/stability.hpp"
+#include "agglo/app/verification/work_precision.hpp"
 
 namespace agglo::verification {
 

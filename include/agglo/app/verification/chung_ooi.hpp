@@ -51,8 +51,8 @@
 #include <Eigen/Geometry>
 
 #include "agglo/contact/presets.hpp"
-#include "agglo/verification/impact.hpp"
-#include "agglo/verification/record.hpp"
+#include "agglo/app/verification/impact.hpp"
+#include "agglo/app/verification/record.hpp"
 
 namespace agglo::verification {
 

@@ -20,7 +20,7 @@
 #include "agglo/io/csv.hpp"
 #include "agglo/io/plot.hpp"
 #include "agglo/stats/summary_statistics.hpp"
-#include "agglo/study/study_figures.hpp"
+#include "agglo/app/study/study_figures.hpp"
 
 namespace agglo::study {
 

@@ -32,10 +32,10 @@
 #include "agglo/core/error.hpp"
 #include "agglo/core/progress.hpp"
 #include "agglo/io/atomic_file.hpp"
-#include "agglo/study/study_agglomerate.hpp"
-#include "agglo/study/study_plan.hpp"
-#include "agglo/study/study_record.hpp"
-#include "agglo/study/study_settings.hpp"
+#include "agglo/app/study/study_agglomerate.hpp"
+#include "agglo/app/study/study_plan.hpp"
+#include "agglo/app/study/study_record.hpp"
+#include "agglo/app/study/study_settings.hpp"
 
 namespace agglo::study {
 

@@ -41,8 +41,8 @@
 #include "agglo/integrate/timestep.hpp"
 #include "agglo/microstructure/stochastic_agglomerate.hpp"
 #include "agglo/spatial/pair_list.hpp"
-#include "agglo/verification/impact.hpp"
-#include "agglo/verification/record.hpp"
+#include "agglo/app/verification/impact.hpp"
+#include "agglo/app/verification/record.hpp"
 
 namespace agglo::verification {
 

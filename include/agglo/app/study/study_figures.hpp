@@ -21,7 +21,7 @@
 
 #include "agglo/io/csv.hpp"
 #include "agglo/io/plot.hpp"
-#include "agglo/study/study_record.hpp"
+#include "agglo/app/study/study_record.hpp"
 
 namespace agglo::study {
 

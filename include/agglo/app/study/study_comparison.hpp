@@ -53,7 +53,7 @@
 #include "agglo/io/csv.hpp"
 #include "agglo/stats/censored_paired_median.hpp"
 #include "agglo/stats/summary_statistics.hpp"
-#include "agglo/study/study_record.hpp"
+#include "agglo/app/study/study_record.hpp"
 
 namespace agglo::study {
 
@@ -466,7 +466,7 @@ inline constexpr double collapse_window = 0.005;
     if (!c.collapse.empty()) {
         md += fmt::format("\n## Deformation at the force's collapse\n\nWhere the force, averaged over {:g} % of the "
                           "initial height, first falls below {:g} % of its largest value before (force_collapse in "
-                          "study/study_comparison.hpp): where the agglomerate stops carrying the load, whether or not "
+                          "app/study/study_comparison.hpp): where the agglomerate stops carrying the load, whether or not "
                           "bonds still join its pieces. Counted as the deformation at breakage is above, a curve that "
                           "does not collapse as censored at its end.\n\n| a | pairs | collapsed in reference only : "
                           "candidate only : neither | candidate lower : higher | sign test p | median | 95 % interval | "

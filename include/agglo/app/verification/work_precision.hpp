@@ -32,9 +32,9 @@
 #include "agglo/packing/force_biased.hpp"
 #include "agglo/packing/initial_placement.hpp"
 #include "agglo/sampling/size_distribution.hpp"
-#include "agglo/verification/impact.hpp"
-#include "agglo/verification/integrator.hpp"
-#include "agglo/verification/record.hpp"
+#include "agglo/app/verification/impact.hpp"
+#include "agglo/app/verification/integrator.hpp"
+#include "agglo/app/verification/record.hpp"
 
 namespace agglo::verification {
 

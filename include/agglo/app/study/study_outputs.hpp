@@ -12,10 +12,10 @@
 
 #include "agglo/io/atomic_file.hpp"
 #include "agglo/io/csv.hpp"
-#include "agglo/study/study_figures.hpp"
-#include "agglo/study/study_merge.hpp"
-#include "agglo/study/study_record.hpp"
-#include "agglo/study/study_report.hpp"
+#include "agglo/app/study/study_figures.hpp"
+#include "agglo/app/study/study_merge.hpp"
+#include "agglo/app/study/study_record.hpp"
+#include "agglo/app/study/study_report.hpp"
 
 namespace agglo::study {
 

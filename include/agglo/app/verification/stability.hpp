@@ -44,10 +44,10 @@
 #include "agglo/integrate/stiffness_timestep.hpp"
 #include "agglo/integrate/timestep.hpp"
 #include "agglo/spatial/pair_list.hpp"
-#include "agglo/verification/bonds.hpp"
-#include "agglo/verification/impact.hpp"
-#include "agglo/verification/integrator.hpp"
-#include "agglo/verification/record.hpp"
+#include "agglo/app/verification/bonds.hpp"
+#include "agglo/app/verification/impact.hpp"
+#include "agglo/app/verification/integrator.hpp"
+#include "agglo/app/verification/record.hpp"
 #include "agglo/walls/plane_wall.hpp"
 
 namespace agglo::verification {
