@@ -96,12 +96,12 @@ void save_snapshot(const Run& run, const fs::path& dir, std::size_t index,
     agglo::io::save_vtk_series(dir / "snapshots.vtk.series", series);
 }
 
-agglo::cli::compression_run_info run_info(const options& o) {
-    const agglo::rolling_model rolling = agglo::cli::rolling_model_of(o.choice);
+agglo::cli::compression_run_info run_info(const options& o, const agglo::compression_params& c) {
+    const agglo::rolling_model rolling = o.choice.rolling;
     return {rolling == agglo::rolling_model::constant         ? "hertz-mindlin, constant rolling torque (MUSEN)"
             : rolling == agglo::rolling_model::spring_dashpot ? "hertz-mindlin, spring-dashpot rolling (Ai et al. type C)"
                                                               : "hertz-mindlin, no rolling resistance",
-            o.choice.bonded_contacts, o.in.empty() ? o.mixing_ratio : std::nan(""), o.seed};
+            agglo::name_of(c.bonded_contacts), o.in.empty() ? o.mixing_ratio : std::nan(""), o.seed};
 }
 
 template <class Law>
@@ -186,7 +186,7 @@ int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds,
     if (tty && !o.quiet) fmt::print(stderr, "\n");
     const double runtime =
         earlier_runtime + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    agglo::cli::write_compression_results(run, o.out, runtime, run_info(o));
+    agglo::cli::write_compression_results(run, o.out, runtime, run_info(o, params));
     if (o.checkpoint_interval > 0) save_checkpoint();
     if (!o.quiet) {
         const auto& b = run.breakage();
@@ -235,7 +235,7 @@ int main(int argc, char** argv) {
         if (!cli.parse(argc, argv)) return 0;
         // Where the run goes and how often it is saved or reported do not change its results.
         o.fingerprint = cli.parsed_values({"--out", "--checkpoint-interval", "--quiet", "--threads"});
-        agglo::cli::finish_compression_options(c, o.choice);
+        agglo::cli::finish_compression_options(c);
         agglo::cli::validate_compression_options(c, o.choice);
         agglo::require_non_negative("--snapshot-interval", o.snapshot_interval);
         agglo::require_closed("--threads", static_cast<double>(o.threads), 1.0, 1024.0);
@@ -260,7 +260,7 @@ int main(int argc, char** argv) {
         }
         // The run itself refuses a step count no one would wait for (uniaxial_compression::max_steps).
         return agglo::cli::with_flag_names(agglo::cli::compression_flag_names(), [&] {
-            return agglo::with_rolling_law(agglo::cli::rolling_model_of(o.choice), [&]<class Law>(std::type_identity<Law>) {
+            return agglo::with_rolling_law(o.choice.rolling, [&]<class Law>(std::type_identity<Law>) {
                 return compress<Law>(spheres, bonds, c, o);
             });
         });

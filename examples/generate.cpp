@@ -47,7 +47,6 @@ int main(int argc, char** argv) {
     std::filesystem::path packing_file;
     bool quiet = false, allow_unconverged = false;
     std::uint64_t max_iterations = p.packing.max_iterations;
-    std::string packing_scheme = agglo::name_of(p.packing.scheme);
     agglo::cli::parser cli("agglo-generate",
                            "Generates one random agglomerate of the stochastic microstructure model (paper section 2.1):\n"
                            "two-point radii by mixing ratio, random placement, force-biased packing, bond network\n"
@@ -64,7 +63,7 @@ int main(int argc, char** argv) {
     cli.option("--overlap-tolerance", "TOL", "force-biased stop: max overlap / smaller radius, (0, 1)",
                &p.packing.overlap_tolerance);
     cli.option("--max-iterations", "N", "force-biased iteration limit", &max_iterations);
-    agglo::cli::bind_packing_options(cli, p.packing, packing_scheme);
+    agglo::cli::bind_packing_options(cli, p.packing);
     cli.option("--packing", "FILE", "skip the packing: bond the spheres of this particles.csv (x,y,z,radius)",
                &packing_file);
     cli.flag("--allow-unconverged",
@@ -74,7 +73,6 @@ int main(int argc, char** argv) {
     try {
         if (!cli.parse(argc, argv)) return 0;
         p.packing.max_iterations = static_cast<std::size_t>(max_iterations);
-        agglo::cli::finish_packing_options(p.packing, packing_scheme);
         const bool generated = packing_file.empty();
         agglo::stochastic_agglomerate agg;
         if (generated) {

@@ -51,7 +51,6 @@ struct program_options {
     double checkpoint_interval = 60.0;
     bool quick = false, fast = false, quiet = false;
     agglo::cli::compression_choices choice;
-    std::string packing_scheme = agglo::name_of(agglo::force_biased_scheme::contracting);
     std::uint64_t max_iterations = 0;
 };
 
@@ -89,7 +88,7 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
     cli.option("--bond-radius-factor", "KB", "bond radius / smaller particle radius, (0, 1]", &g.bond_radius_factor);
     cli.option("--overlap-tolerance", "TOL", "force-biased stop: max overlap / smaller radius", &g.packing.overlap_tolerance);
     cli.option("--max-iterations", "N", "force-biased iteration limit", &o.max_iterations);
-    agglo::cli::bind_packing_options(cli, g.packing, o.packing_scheme);
+    agglo::cli::bind_packing_options(cli, g.packing);
     agglo::cli::bind_compression_options(cli, c, o.choice);
 }
 
@@ -182,9 +181,8 @@ std::optional<command> parse_command(int argc, char** argv) {
     }
     if (!c.compare_folders.empty()) return c;
     if (c.o.max_iterations > 0) c.settings.microstructure.packing.max_iterations = static_cast<std::size_t>(c.o.max_iterations);
-    agglo::cli::finish_packing_options(c.settings.microstructure.packing, c.o.packing_scheme);
-    agglo::cli::finish_compression_options(c.settings.compression, c.o.choice);
-    c.settings.rolling = agglo::cli::rolling_model_of(c.o.choice);
+    agglo::cli::finish_compression_options(c.settings.compression);
+    c.settings.rolling = c.o.choice.rolling;
     // The preset last, on the settings that hold the explicit options: it leaves those alone, and what it derives
     // from the wall speed follows the final one.
     std::vector<agglo::study::preset_change> preset;

@@ -89,20 +89,34 @@ public:
             [target](std::string_view, std::string_view v) { *target = std::filesystem::path(v); },
             [target] { return target->lexically_normal().string(); });
     }
-    // A choice among named values.
-    void choice(std::string name, std::vector<std::string> values, std::string help, std::string* target) {
-        std::string joined;
-        for (const auto& v : values) joined += (joined.empty() ? "" : "|") + v;
-        add(std::move(name), joined, std::move(help), *target,
-            [target, values](std::string_view n, std::string_view v) {
-                for (const auto& allowed : values)
-                    if (allowed == v) {
-                        *target = allowed;
+    // A choice among named values: the names on the command line, the value itself in the target, so that nothing
+    // is converted in a second pass. `values` pairs each name with its value.
+    template <class Value>
+    void choice(std::string name, std::vector<std::pair<std::string, Value>> values, std::string help, Value* target) {
+        std::vector<std::string> names;
+        for (const auto& entry : values) names.push_back(entry.first);
+        const auto name_of_value = [values](const Value& v) {
+            for (const auto& [text, value] : values)
+                if (value == v) return text;
+            return std::string("?");
+        };
+        add(std::move(name), fmt::format("{}", fmt::join(names, "|")), std::move(help), name_of_value(*target),
+            [target, values, names](std::string_view n, std::string_view v) {
+                for (const auto& [text, value] : values)
+                    if (text == v) {
+                        *target = value;
                         return;
                     }
-                throw usage_error(fmt::format("{}: '{}' is not one of {}", n, v, fmt::join(values, ", ")));
+                throw usage_error(fmt::format("{}: '{}' is not one of {}", n, v, fmt::join(names, ", ")));
             },
-            [target] { return *target; });
+            [target, name_of_value] { return name_of_value(*target); });
+    }
+    // The choice among `values`, each named by name_of(value) as the library names it in its files.
+    template <class Value>
+    void choice(std::string name, std::initializer_list<Value> values, std::string help, Value* target) {
+        std::vector<std::pair<std::string, Value>> named;
+        for (const Value v : values) named.emplace_back(name_of(v), v);
+        choice(std::move(name), std::move(named), std::move(help), target);
     }
     void flag(std::string name, std::string help, bool* target) {
         options_.push_back({std::move(name), "", std::move(help), "", {},

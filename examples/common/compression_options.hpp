@@ -3,6 +3,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <agglo/experiments/uniaxial_compression.hpp>
 
@@ -10,20 +12,16 @@
 
 namespace agglo::cli {
 
-// Choices that are names on the command line and types or enums in the code.
+// What the command line chooses beyond compression_params: the rolling model, which picks the contact law's type.
 struct compression_choices {
-    std::string rolling = std::string(agglo::rolling_model_name(agglo::rolling_model::constant));
-    std::string bonded_contacts = "parallel";
-    std::string time_step = "rayleigh";
-    std::string breakage_volume = "initial";
-    std::string bond_failure = name_of(agglo::bond_failure::potyondy_cundall);
+    rolling_model rolling = rolling_model::constant;
 };
 
-// The rolling model --rolling named (the parser admits only rolling_model_names).
-[[nodiscard]] inline rolling_model rolling_model_of(const compression_choices& choice) {
-    const auto model = parse_rolling_model(choice.rolling);
-    if (!model) throw error("--rolling: '" + choice.rolling + "' is no rolling model");
-    return *model;
+// The rolling models by their names, for the parser.
+[[nodiscard]] inline std::vector<std::pair<std::string, rolling_model>> named_rolling_models() {
+    std::vector<std::pair<std::string, rolling_model>> named;
+    for (const auto name : rolling_model_names) named.emplace_back(std::string(name), *parse_rolling_model(name));
+    return named;
 }
 
 inline void bind_compression_options(parser& cli, compression_params& c, compression_choices& choice) {
@@ -31,21 +29,20 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
     cli.option("--max-deformation", "F", "stop at this displacement / initial height, (0, 1)", &c.max_deformation);
     cli.option("--dt-fraction", "F", "time step / smallest Rayleigh time (or / stiffness step), (0, 1]",
                &c.dt_fraction);
-    cli.choice("--time-step", {"rayleigh", "stiffness"},
+    cli.choice("--time-step", {time_step_rule::rayleigh, time_step_rule::stiffness},
                "what --dt-fraction is a fraction of: the smallest Rayleigh time (the paper), or the stiffness-based "
                "step of the bonds and contacts acting now, recomputed as the load changes",
-               &choice.time_step);
+               &c.time_step);
     cli.option("--output-interval", "S", "time between force samples, s", &c.output_interval);
     cli.flag("--stop-after-break", "stop --stop-margin after the primary breakage", &c.stop_after_break);
     cli.option("--stop-margin", "F", "extra displacement / initial height after the breakage", &c.stop_margin);
     cli.option("--restitution", "E", "restitution coefficient of all contacts, (0, 1]", &c.particle_particle.restitution);
     cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
     cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
-    cli.choice("--rolling", {agglo::rolling_model_names.begin(), agglo::rolling_model_names.end()},
-               "rolling resistance model", &choice.rolling);
-    cli.choice("--bonded-contacts", {"parallel", "excluded"},
+    cli.choice("--rolling", named_rolling_models(), "rolling resistance model", &choice.rolling);
+    cli.choice("--bonded-contacts", {bonded_contact_model::parallel, bonded_contact_model::excluded},
                "contact between bonded particles: in parallel with the bond, or none until it breaks",
-               &choice.bonded_contacts);
+               &c.bonded_contacts);
     cli.option("--particle-youngs-modulus", "PA", "Young's modulus of the particles", &c.particle.youngs_modulus);
     cli.option("--particle-poisson", "NU", "Poisson ratio of the particles", &c.particle.poisson_ratio);
     cli.option("--particle-density", "KG_M3", "density of the particles", &c.particle.density);
@@ -55,10 +52,10 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
     cli.option("--binder-poisson", "NU", "Poisson ratio of the bonds", &c.binder.poisson_ratio);
     cli.option("--tensile-strength", "PA", "tensile strength of the bonds", &c.binder.tensile_strength);
     cli.option("--shear-strength", "PA", "shear strength of the bonds", &c.binder.shear_strength);
-    cli.choice("--bond-failure", {name_of(bond_failure::potyondy_cundall), name_of(bond_failure::musen_2020)},
+    cli.choice("--bond-failure", {bond_failure::potyondy_cundall, bond_failure::musen_2020},
                "bond break criterion: Potyondy & Cundall's (MUSEN today), or MUSEN's elastic bond before 2021, in "
                "which axial force and bending, shear force and twist offset each other (docs/physics.md)",
-               &choice.bond_failure);
+               &c.binder.failure);
     cli.flag("--compressive-break", "with --bond-failure musen-2020: compressed bonds break on the first criterion too",
              &c.binder.compressive_break);
     cli.option("--bond-damping-time", "S", "stiffness-proportional bond damping time (0: none, as MUSEN)",
@@ -80,10 +77,10 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
     cli.option("--largest-fraction", "F", "breakage when the largest fragment holds less than this share",
                &c.criterion.largest_fraction);
     cli.option("--debris-particles", "N", "fragments with fewer particles are debris", &c.criterion.min_fragment_particles);
-    cli.choice("--breakage-volume", {"initial", "non-debris"},
+    cli.choice("--breakage-volume", {breakage_volume_basis::initial, breakage_volume_basis::non_debris},
                "what --largest-fraction is a share of: the initial volume, or the volume outside debris (the paper's "
                "words; docs/design.md)",
-               &choice.breakage_volume);
+               &c.criterion.basis);
     cli.option("--thick-bond-radius", "M", "bonds thicker than this count as thick", &c.thick_bond_radius);
     cli.option("--skin-fraction", "F", "Verlet skin / smallest particle radius", &c.skin_fraction);
 }
@@ -124,28 +121,17 @@ inline void validate_compression_options(const compression_params& c, const comp
                      {"damping_time", "--bond-damping-time (binder)"},
                      {"compressive_break", "--compressive-break (binder)"}},
                     [&] { (void)solid_bond(c.binder); });
-    if (rolling_model_of(choice) != rolling_model::constant && c.rolling_chatter_step != 0.0)
+    const std::string rolling(rolling_model_name(choice.rolling));
+    if (choice.rolling != rolling_model::constant && c.rolling_chatter_step != 0.0)
         throw invalid_parameter("--rolling-chatter-step", c.rolling_chatter_step,
-                                "0 with --rolling " + choice.rolling + " (the cap belongs to the constant rolling "
-                                "torque)");
-    if (rolling_model_of(choice) != rolling_model::constant && c.rolling_chatter)
-        throw invalid_parameter("--rolling-chatter", "the chatter belongs to --rolling constant, not to --rolling " +
-                                                         choice.rolling);
+                                "0 with --rolling " + rolling + " (the cap belongs to the constant rolling torque)");
+    if (choice.rolling != rolling_model::constant && c.rolling_chatter)
+        throw invalid_parameter("--rolling-chatter",
+                                "the chatter belongs to --rolling constant, not to --rolling " + rolling);
     with_flag_names(compression_flag_names(), [&] { c.validate(); });
 }
 
-// After parsing: the same coefficients at the walls as between particles, and the named choices applied.
-inline void finish_compression_options(compression_params& c, const compression_choices& choice) {
-    c.particle_wall = c.particle_particle;
-    c.bonded_contacts =
-        choice.bonded_contacts == "parallel" ? bonded_contact_model::parallel : bonded_contact_model::excluded;
-    c.time_step = choice.time_step == name_of(time_step_rule::stiffness) ? time_step_rule::stiffness
-                                                                        : time_step_rule::rayleigh;
-    c.binder.failure = choice.bond_failure == name_of(bond_failure::musen_2020) ? bond_failure::musen_2020
-                                                                                 : bond_failure::potyondy_cundall;
-    c.criterion.basis = choice.breakage_volume == name_of(breakage_volume_basis::non_debris)
-                            ? breakage_volume_basis::non_debris
-                            : breakage_volume_basis::initial;
-}
+// After parsing: the same coefficients at the walls as between particles.
+inline void finish_compression_options(compression_params& c) { c.particle_wall = c.particle_particle; }
 
 }  // namespace agglo::cli

@@ -23,6 +23,10 @@ namespace agglo {
 // balance still closes): in the paper's default agglomerate this sets off a chain reaction that breaks every bond
 // within a few per cent of deformation (docs/design.md).
 enum class bonded_contact_model { parallel, excluded };
+// The model's name in options and output files.
+[[nodiscard]] constexpr const char* name_of(bonded_contact_model m) noexcept {
+    return m == bonded_contact_model::excluded ? "excluded" : "parallel";
+}
 
 // What dt_fraction is a fraction of: the smallest Rayleigh time of the particles (the paper's rule, fixed for the
 // run), or the stiffness-based step of the springs acting now (PFC's and Yade's rule, follows the load).
