@@ -32,6 +32,7 @@
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/experiments/compression_params.hpp"
+#include "agglo/experiments/dem_checkpoint.hpp"
 #include "agglo/experiments/uniaxial_compression.hpp"
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/forces/contact_forces.hpp"

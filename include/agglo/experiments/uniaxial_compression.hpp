@@ -58,6 +58,7 @@
 #include "agglo/core/particles.hpp"
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/experiments/compression_params.hpp"
+#include "agglo/experiments/dem_checkpoint.hpp"
 #include "agglo/forces/bond_forces.hpp"
 #include "agglo/forces/contact_forces.hpp"
 #include "agglo/forces/energy_account.hpp"
@@ -303,70 +304,16 @@ public:
     }
 
 private:
-    // "aglocpr5": the version changes with the default law or the layout, so that a checkpoint is never continued
+    // "aglocpr6": the version changes with the default law or the layout, so that a checkpoint is never continued
     // under another law or read with another layout (docs/design.md, "Runs that are interrupted").
-    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707235ULL ^ sizeof(history);
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707236ULL ^ sizeof(history);
 
-    // Positions, velocities and spins (forces are recomputed by every step), the walls, the bonds, the contact
-    // histories of the touching pairs keyed by pair, the energy account and the record. The pair lists are rebuilt
-    // on restore: which non-touching pairs a list holds never changes a force, and only touching pairs hold history.
+    // The scene (experiments/dem_checkpoint.hpp), then the breakage monitor, the energy account and the record.
     template <class Archive>
     static void archive_state(Archive& a, uniaxial_compression& run) {
-        constexpr bool reading = std::is_same_v<Archive, io::binary_reader>;
-        std::vector<vec3> x(run.state_.positions().begin(), run.state_.positions().end());
-        std::vector<vec3> v(run.state_.velocities().begin(), run.state_.velocities().end());
-        std::vector<vec3> w(run.state_.angular_velocities().begin(), run.state_.angular_velocities().end());
-        double time = run.integrator_.time();
-        std::uint64_t steps = run.integrator_.steps();
-        double previous_dt = run.integrator_.previous_dt();
-        double dt = run.integrator_.dt();
-        a(x, v, w, time, steps, dt, previous_dt, run.walls_, run.bonds_, run.monitor_, run.account_, run.next_output_,
-          run.breaks_booked_, run.samples_);
-        struct keyed {
-            std::uint32_t i, j;
-            history h;
-        };
-        std::vector<keyed> pair_histories, wall_histories;
-        if constexpr (!reading) {
-            for (std::size_t k = 0; k < run.pairs_.size(); ++k)
-                if (run.pairs_.in_contact(k))
-                    pair_histories.push_back({run.pairs_[k].i, run.pairs_[k].j, run.pairs_.history(k)});
-            for (std::size_t wall = 0; wall < run.wall_contacts_.wall_count(); ++wall) {
-                const auto particles = run.wall_contacts_.particles(wall);
-                for (std::size_t k = 0; k < particles.size(); ++k)
-                    wall_histories.push_back({static_cast<std::uint32_t>(wall), particles[k],
-                                              run.wall_contacts_.history(wall, k)});
-            }
-        }
-        if constexpr (!std::is_empty_v<history>) a(pair_histories, wall_histories);
-        if constexpr (reading) {
-            std::copy(x.begin(), x.end(), run.state_.positions().begin());
-            std::copy(v.begin(), v.end(), run.state_.velocities().begin());
-            std::copy(w.begin(), w.end(), run.state_.angular_velocities().begin());
-            run.integrator_.set_dt(dt);
-            run.integrator_.restore(time, steps, previous_dt);
-            run.pairs_.clear_exclusions();
-            if (run.params_.bonded_contacts == bonded_contact_model::excluded)
-                for (std::size_t k = 0; k < run.bonds_.size(); ++k)
-                    run.pairs_.exclude(static_cast<std::uint32_t>(run.bonds_.first(k)),
-                                       static_cast<std::uint32_t>(run.bonds_.second(k)));
-            run.pairs_.rebuild(run.state_.positions(), run.state_.radii());
-            run.wall_contacts_.rebuild(run.state_.positions(), run.state_.radii(), std::span<const plane_wall>(run.walls_));
-            if constexpr (!std::is_empty_v<history>) {
-                for (const keyed& e : pair_histories) {
-                    const std::size_t k = run.pairs_.find(e.i, e.j);
-                    if (k >= run.pairs_.size()) throw error("checkpoint: a contact is missing from the pair list");
-                    run.pairs_.history(k) = e.h;
-                    run.pairs_.set_in_contact(k, true);
-                }
-                for (const keyed& e : wall_histories) {
-                    const auto particles = run.wall_contacts_.particles(e.i);
-                    const auto it = std::lower_bound(particles.begin(), particles.end(), e.j);
-                    if (it != particles.end() && *it == e.j)
-                        run.wall_contacts_.history(e.i, static_cast<std::size_t>(it - particles.begin())) = e.h;
-                }
-            }
-        }
+        archive_dem_state(a, run.state_, run.integrator_, run.walls_, run.bonds_, run.pairs_, run.wall_contacts_,
+                          run.params_.bonded_contacts == bonded_contact_model::excluded);
+        a(run.monitor_, run.account_, run.next_output_, run.breaks_booked_, run.samples_);
     }
 
     // A pair whose bond broke in this step is evaluated as a contact from the next step on, at the positions the
