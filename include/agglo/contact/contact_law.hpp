@@ -110,6 +110,17 @@ concept tangential_with_limit_choice = requires(const T& t) {
     { t.limit } -> std::convertible_to<coulomb_limit>;
 };
 
+// A sub-law reads the pair's properties unless it says otherwise; none reads nothing.
+template <class SubLaw>
+constexpr bool reads_pair_properties_v = [] {
+    if constexpr (is_none_v<SubLaw>)
+        return false;
+    else if constexpr (requires { SubLaw::reads_pair_properties; })
+        return static_cast<bool>(SubLaw::reads_pair_properties);
+    else
+        return true;
+}();
+
 // The overlap at which a normal sub-law stores `energy` (J), for a sub-law with no closed form of its own: the
 // stored energy grows with the overlap, so it is bracketed by doubling from 1e-9 R* and then bisected to a relative
 // width of 1e-12 (about 40 halvings). An overlap past R* is no longer a contact of spheres, and is returned as R*:
@@ -182,6 +193,12 @@ struct contact_law {
         Normal::needs_rotation || Damping::needs_rotation || Tangential::needs_rotation || Rolling::needs_rotation;
     static constexpr double range_extension = std::max({Normal::range_extension, Damping::range_extension,
                                                         Tangential::range_extension, Rolling::range_extension});
+    // Whether any sub-law reads the pair's material properties: one that reads none declares
+    // `static constexpr bool reads_pair_properties = false`, and a law of such sub-laws alone is driven without a
+    // material_table (forces/contact_forces.hpp).
+    static constexpr bool reads_pair_properties =
+        detail::reads_pair_properties_v<Normal> || detail::reads_pair_properties_v<Damping> ||
+        detail::reads_pair_properties_v<Tangential> || detail::reads_pair_properties_v<Rolling>;
 
     static_assert(std::is_empty_v<typename Normal::history_type> && std::is_empty_v<typename Damping::history_type>,
                   "agglo::contact_law: normal and damping sub-laws are evaluated without history; keep per-contact "

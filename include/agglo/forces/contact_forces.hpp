@@ -3,6 +3,9 @@
 //   accumulate_contact_forces(state, law, pairs, materials, options)   particle-particle contacts of a pair_list
 //   accumulate_wall_forces(state, law, walls, wall_contacts, materials, options)   sphere-plane contacts
 //
+// A law that reads no material properties (contact_law::reads_pair_properties false: each of its sub-laws says so)
+// may be driven without the table, accumulate_contact_forces(state, law, pairs, options) and likewise for walls.
+//
 // Each refreshes its list (pair_list::update / wall_contact_list::update, an O(N) displacement check that rebuilds
 // only when needed), evaluates law.evaluate() for every touching, non-excluded pair, and adds the force to i and
 // its opposite to j (Newton's third law once per pair) and, for a RotationalState, the torques to both. A pair that
@@ -363,6 +366,36 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
         wall.record_step(on_particles, dt);
     }
     return out;
+}
+
+namespace detail {
+// What the table-free overloads hand to the drivers: one placeholder material that a law reading no properties
+// never looks at.
+inline const material_table& unread_materials() {
+    static const material_table table(material{1.0, 0.0, 1.0}, interaction{});
+    return table;
+}
+template <class Law>
+constexpr void check_reads_no_properties() {
+    static_assert(!Law::reads_pair_properties,
+                  "agglo: this contact law reads the pairs' material properties (a sub-law does not declare "
+                  "static constexpr bool reads_pair_properties = false), so pass a material_table");
+}
+}  // namespace detail
+
+// For a law that reads no material properties: the drivers above without a material table. Walls must then be of
+// material 0 (plane_wall's default).
+template <ContactState S, class Law, class History>
+contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
+                                                const contact_options& options) {
+    detail::check_reads_no_properties<Law>();
+    return accumulate_contact_forces(state, law, pairs, detail::unread_materials(), options);
+}
+template <ContactState S, class Law, class History>
+contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span<plane_wall> walls,
+                                             wall_contact_list<History>& contacts, const contact_options& options) {
+    detail::check_reads_no_properties<Law>();
+    return accumulate_wall_forces(state, law, walls, contacts, detail::unread_materials(), options);
 }
 
 }  // namespace agglo
