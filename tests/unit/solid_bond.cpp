@@ -366,9 +366,9 @@ TEST_CASE("through the driver, the 2020 criterion breaks a compressed bond only 
 
 #if AGGLO_DETAIL_BOND_DISPATCH
 TEST_CASE("every instruction set's copy of the bond law gives the same bits, partial chunks and breaks included") {
-    // 150 particles on a jittered cubic grid with random spins and velocities, bonded to their grid neighbours and one
-    // diagonal (461 bonds: a full chunk of 256 and a partial one of 205, which leaves a tail for 2, 4 and 8 lanes), run for 40 steps at a tensile
-    // strength low enough that some bonds break on the way.
+    // 150 particles on a jittered cubic grid with random spins and velocities, bonded to their grid neighbours and
+    // one diagonal (461 bonds: a full chunk of 256 and a partial one of 205, which leaves a tail for 2, 4 and 8
+    // lanes), run for 40 steps at a tensile strength low enough that some bonds break on the way.
     agglo::sphere_packing spheres;
     agglo::rng random(7);
     std::uniform_real_distribution<double> jitter(-0.02e-3, 0.02e-3);

@@ -126,7 +126,8 @@ TEST_CASE("a step chosen from a soft binder blows up at the first hard contact, 
     const double m = 1.0 / s.inverse_masses()[0];
     const double dt = 0.2 * agglo::bond_time(m, soft.stiffness(0.4e-3, 2.2e-3).normal);
     const agglo::material_table table(glass, {});
-    const double contact_step = agglo::impact_time_step(agglo::musen_hertz_mindlin{}, table(0, 0), 0.5e-3, 0.5 * m, 2.0);
+    const double contact_step =
+        agglo::impact_time_step(agglo::musen_hertz_mindlin{}, table(0, 0), 0.5e-3, 0.5 * m, 2.0);
     REQUIRE(dt > 10.0 * contact_step);
     agglo::pair_list<> pairs(1e-4);
     agglo::leapfrog integrator(dt);

@@ -148,8 +148,8 @@ public:
         double dissipated = 0.0;
         bool default_break = false;
         if (damping_time() > 0.0) {
-            dissipated =
-                detail::solid_bond_kernel<true, detail::bond_isa::build>(constants, s, m, c, spin_dt, dt, default_break);
+            dissipated = detail::solid_bond_kernel<true, detail::bond_isa::build>(constants, s, m, c, spin_dt, dt,
+                                                                                  default_break);
         } else {
 #if AGGLO_DETAIL_BOND_DISPATCH
             const detail::bond_isa isa = detail::pinned_bond_isa().value_or(detail::processor_bond_isa());

@@ -8,7 +8,8 @@
 // Cost: a DEM step runs a few loops of tens of microseconds each, and waking a sleeping thread through the kernel
 // takes about as long (47 us per loop measured on a 2-core virtual machine, docs/benchmarks.md). So the workers spin
 // on an atomic generation counter for up to spin_limit polls (about a millisecond) after each loop, a hand-off of
-// about half a microsecond, and only then sleep on it (std::atomic::wait), so an idle pool costs no CPU.
+// about a microsecond (bench_kernels, pool_handoff), and only then sleep on it (std::atomic::wait), so an idle pool
+// costs no CPU.
 #pragma once
 
 #include <atomic>

@@ -49,7 +49,8 @@ void archive_dem_state(Archive& a, particle_state<true>& state, leapfrog& integr
         for (std::size_t wall = 0; wall < wall_contacts.wall_count(); ++wall) {
             const auto particles = wall_contacts.particles(wall);
             for (std::size_t k = 0; k < particles.size(); ++k)
-                wall_histories.push_back({static_cast<std::uint32_t>(wall), particles[k], wall_contacts.history(wall, k)});
+                wall_histories.push_back(
+                    {static_cast<std::uint32_t>(wall), particles[k], wall_contacts.history(wall, k)});
         }
     }
     if constexpr (!std::is_empty_v<History>) a(pair_histories, wall_histories);

@@ -177,8 +177,9 @@ public:
             if (params_.local_damping > 0.0) apply_local_damping(s, params_.local_damping, kick, dissipative_);
         });
         // The losses the dissipative forces really caused in this step (forces/midpoint_work.hpp).
-        const midpoint_losses losses = contact_losses_midpoint(state_, dissipative_, dt(), kick,
-                                                               step_energy.rolling_elastic - account_.contacts().rolling_elastic);
+        const midpoint_losses losses =
+            contact_losses_midpoint(state_, dissipative_, dt(), kick,
+                                    step_energy.rolling_elastic - account_.contacts().rolling_elastic);
         step_energy.damping_loss = losses.damping;
         step_energy.friction_loss = losses.slip;
         step_energy.rolling_loss = losses.rolling;
@@ -223,7 +224,8 @@ public:
     [[nodiscard]] double progress_fraction() const noexcept {
         const primary_breakage& b = monitor_.breakage();
         const double target = params_.stop_after_break && b.detected
-                                  ? std::min(params_.max_deformation, b.displacement / initial_height_ + params_.stop_margin)
+                                  ? std::min(params_.max_deformation,
+                                             b.displacement / initial_height_ + params_.stop_margin)
                                   : params_.max_deformation;
         return std::min(1.0, displacement() / (target * initial_height_));
     }
@@ -326,7 +328,8 @@ private:
             const double overlap = r[b.i] + r[b.j] - (x[b.i] - x[b.j]).norm();
             if (overlap > 0.0) {
                 const double r_eff = r[b.i] * r[b.j] / (r[b.i] + r[b.j]);
-                account_.add_activation(8.0 / 15.0 * e_star * std::sqrt(r_eff) * overlap * overlap * std::sqrt(overlap));
+                account_.add_activation(8.0 / 15.0 * e_star * std::sqrt(r_eff) * overlap * overlap *
+                                        std::sqrt(overlap));
             }
         }
         breaks_booked_ = bonds_.breaks().size();

@@ -108,9 +108,12 @@ inline void plot_work_precision(const std::vector<data_table>& tables, const std
     if (const auto* t = find_table(tables, "work_precision_contact")) {
         auto& p = fig.at(0, 0);
         p.title("Contacts: impact error vs run time").x_label("log10(run time / s)").y_label("log10(relative error)");
-        p.line(detail::log10_of(t->column("runtime_elastic_s")), detail::log10_of(t->column("peak_force_error")), "peak force");
-        p.line(detail::log10_of(t->column("runtime_elastic_s")), detail::log10_of(t->column("contact_time_error")), "contact time");
-        p.line(detail::log10_of(t->column("runtime_damped_s")), detail::log10_of(t->column("restitution_error")), "restitution");
+        p.line(detail::log10_of(t->column("runtime_elastic_s")),
+               detail::log10_of(t->column("peak_force_error")), "peak force");
+        p.line(detail::log10_of(t->column("runtime_elastic_s")),
+               detail::log10_of(t->column("contact_time_error")), "contact time");
+        p.line(detail::log10_of(t->column("runtime_damped_s")),
+               detail::log10_of(t->column("restitution_error")), "restitution");
         auto& q = fig.at(1, 0);
         q.title("Contacts: error vs time step (paper: 0.1 T_R)")
             .x_label("log10(dt / T_Rayleigh)")
@@ -123,14 +126,17 @@ inline void plot_work_precision(const std::vector<data_table>& tables, const std
     if (const auto* t = find_table(tables, "work_precision_bonds")) {
         auto& p = fig.at(0, 1);
         p.title("Bonds: cluster trajectory error vs run time").x_label("log10(run time / s)").y_label("log10(error)");
-        p.line(detail::log10_of(t->column("runtime_s")), detail::log10_of(t->column("position_error")), "positions after 20 us");
+        p.line(detail::log10_of(t->column("runtime_s")),
+               detail::log10_of(t->column("position_error")), "positions after 20 us");
         p.scatter(detail::log10_of(t->column("runtime_s")), detail::log10_of(t->column("position_error")));
     }
     if (const auto* t = find_table(tables, "work_precision_packing")) {
         auto& p = fig.at(1, 1);
         // The contracting scheme leaves no overlap at all at any tolerance (max_overlap_rel is 0, whose logarithm
         // has no point), so the panel shows what the tolerance costs instead.
-        p.title("Packing: run time vs overlap tolerance").x_label("log10(overlap tolerance / r)").y_label("log10(run time / s)");
+        p.title("Packing: run time vs overlap tolerance")
+            .x_label("log10(overlap tolerance / r)")
+            .y_label("log10(run time / s)");
         p.line(detail::log10_of(t->column("overlap_tolerance")), detail::log10_of(t->column("runtime_s")),
                "force-biased, a = 0.5");
         p.scatter(detail::log10_of(t->column("overlap_tolerance")), detail::log10_of(t->column("runtime_s")));
