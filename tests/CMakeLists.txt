@@ -14,7 +14,9 @@ foreach(source IN LISTS agglo_unit_tests)
   target_link_libraries(test_${name} PRIVATE agglo_dev agglo_catch_main fmt::fmt Threads::Threads)
   # Floating-point traps and assertions: the suite runs with NDEBUG undefined.
   target_compile_options(test_${name} PRIVATE -UNDEBUG)
-  catch_discover_tests(test_${name} TEST_PREFIX "${name}: " PROPERTIES TIMEOUT 300)
+  # "-w NoTests": a ctest entry whose filter matches no test case fails instead of passing with nothing run (a ';'
+  # or a bracket in a test's name used to split or mangle its entry that way).
+  catch_discover_tests(test_${name} TEST_PREFIX "${name}: " EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 300)
 endforeach()
 
 # Packaging: a consumer project finds an installed agglo, another pulls it in with add_subdirectory.

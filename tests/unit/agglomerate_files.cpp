@@ -39,7 +39,7 @@ const std::string four_particles = "x,y,z,radius\n0,0,0,1e-3\n2.1e-3,0,0,1e-3\n4
 
 }  // namespace
 
-TEST_CASE("bonds.csv names its gap column for what it is and writes the centre distance; both headers read") {
+TEST_CASE("bonds.csv names its gap column for what it is and writes the centre distance, both headers read") {
     const fs::path dir = scratch("columns");
     agglo::agglomerate_params p;
     p.agglomerate_radius = 1.5e-3;

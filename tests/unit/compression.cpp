@@ -96,7 +96,7 @@ TEST_CASE("compression: the rolling torque capped at the step by default, or at 
     for (const auto* run : {&by_default, &longer, &chattering}) CHECK(run->energy_balance_error() < 2e-3);
 }
 
-TEST_CASE("compression: the cap and the chatter belong to the constant rolling torque; they exclude each other") {
+TEST_CASE("compression: the cap and the chatter belong to the constant rolling torque, they exclude each other") {
     auto params = fast_params();
     const auto& agg = small_agglomerate();
     params.rolling_chatter_step = 50.0 * params.dt_fraction;

@@ -92,7 +92,7 @@ TEST_CASE("Hertz: F = 4/3 E* sqrt(R*) delta^1.5, S_n = dF/d delta, U = integral 
         }
 }
 
-TEST_CASE("the composer derives traits and history at compile time; empty slots cost nothing") {
+TEST_CASE("the composer derives traits and history at compile time, empty slots cost nothing") {
     STATIC_REQUIRE(std::is_empty_v<agglo::hertz_elastic>);
     STATIC_REQUIRE(std::is_empty_v<agglo::contact_law<agglo::hertz_normal, agglo::none, agglo::none, agglo::none>>);
     STATIC_REQUIRE(sizeof(agglo::hertz_damped) == sizeof(bool));  // the clamp flag is its only state
@@ -156,7 +156,7 @@ TEST_CASE("Mindlin: a stuck spring turns with the contact plane and keeps its le
     CHECK(std::abs(h.tangential.displacement.dot(k.normal)) <= 1e-12 * length);
 }
 
-TEST_CASE("rolling: the constant torque opposes each spin; the spring-dashpot holds a moment up to mu_r R* F_n") {
+TEST_CASE("rolling: the constant torque opposes each spin, the spring-dashpot holds a moment up to mu_r R* F_n") {
     const agglo::material_table table(glass, {0.2, 0.05, 1.0});
     const auto& p = table(0, 0);
     auto k = touching(1e-7, 2.5e-4, 1e-7);

@@ -66,7 +66,7 @@ TEST_CASE("particle_state stores rotation fields only when asked") {
     CHECK_THROWS_AS(agglo::particle_state<false>(p, -1.0), agglo::invalid_parameter);
 }
 
-TEST_CASE("rng: same seed, same stream; uniforms in range with the right moments") {
+TEST_CASE("rng: same seed, same stream, uniforms in range with the right moments") {
     agglo::rng a(42), b(42), c(43);
     bool differs = false;
     for (int i = 0; i < 100; ++i) {

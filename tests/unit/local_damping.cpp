@@ -104,7 +104,7 @@ TEST_CASE("local damping books the energy it removes", "[local_damping]") {
     }
 }
 
-TEST_CASE("local damping of zero changes nothing, and alpha outside [0, 1) is refused", "[local_damping]") {
+TEST_CASE("local damping of zero changes nothing, and an alpha below 0 or from 1 on is refused", "[local_damping]") {
     const oscillation free = oscillate(0.0, 1e4, 100.0, 2);
     for (std::size_t n = 1; n < free.amplitudes.size(); ++n) {
         CHECK(free.amplitudes[n] / free.amplitudes[n - 1] == Approx(1.0).epsilon(1e-3));

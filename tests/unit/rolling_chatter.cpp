@@ -172,7 +172,7 @@ TEST_CASE("capped at its chatter mean, the rolling torque of a fast run is the s
 // Why compression_params refuses a cap below the step: the capped torque I w / tau turns a spin by w dt / tau in one
 // step, so with tau = dt / 3 it reverses the spin it holds and chatters as the law it replaces does; at tau = dt it
 // stops it at most.
-TEST_CASE("capped at a time below the step, the rolling torque reverses the spin; at the step it does not",
+TEST_CASE("capped at a time below the step, the rolling torque reverses the spin, at the step it does not",
           "[rolling]") {
     const double dt = 3.0 * 2.74e-8;  // --fast's step
     const double spin = 0.25 * sphere_moment * dt / sphere_inertia;
@@ -180,7 +180,7 @@ TEST_CASE("capped at a time below the step, the rolling torque reverses the spin
     CHECK_FALSE(capped_resistance(spin, dt, dt, 20000).reversed);
 }
 
-TEST_CASE("the default rolling law, capped at the step, stops a free spin exactly; uncapped it chatters", "[rolling]") {
+TEST_CASE("the default rolling law, capped at the step, stops a free spin exactly, uncapped it chatters", "[rolling]") {
     // A sphere spun to w0 about z, held by one contact (F = 10 N, mu_r = 0.05), no other torque. By hand: each step
     // takes a = M dt / I off the spin while |w| >= a; the capped law (tau = dt) then takes exactly the rest, I |w| / dt,
     // so the spin is 0 after ceil(w0 / a) steps and stays 0 (no spin, no torque). Uncapped, the last step overshoots

@@ -28,7 +28,7 @@ TEST_CASE("the paper's model end to end: density, overlaps, containment, binder,
     }
 }
 
-TEST_CASE("same seed, same agglomerate; another seed, another one") {
+TEST_CASE("same seed, same agglomerate, another seed, another one") {
     agglo::agglomerate_params p;
     const auto a = agglo::generate_agglomerate(p, 5), b = agglo::generate_agglomerate(p, 5),
                c = agglo::generate_agglomerate(p, 6);

@@ -291,6 +291,11 @@ struct contact_law {
         return out;
     }
 
+    // The elastic energy (J) the normal force stores at k.overlap > 0 (reads what the normal sub-law reads).
+    [[nodiscard]] double normal_energy(const contact_kinematics& k, const pair_properties& p) const noexcept {
+        return normal.evaluate(k, p).energy;
+    }
+
     // The deepest overlap (m) of a head-on impact at `speed` (m/s) of bodies of effective radius (m) and mass (kg)
     // under the elastic normal force: 1/2 m* v^2 = U(delta_max). The normal sub-law's impact_overlap where it has one
     // (Hertz: a closed form), else found from the energy its evaluate() reports (detail::impact_overlap_by_energy).

@@ -319,17 +319,17 @@ private:
     }
 
     // A pair whose bond broke in this step is evaluated as a contact from the next step on, at the positions the
-    // integrator has just produced: its Hertz energy there, 8/15 E* sqrt(R*) delta^(5/2), is what appears.
+    // integrator has just produced: the elastic energy the law's normal force stores there (Hertz: 8/15 E* sqrt(R*)
+    // delta^(5/2)) is what appears.
     void book_contact_activation() {
         const auto x = state_.positions();
         const auto r = state_.radii();
-        const double e_star = materials_(0, 0).effective_youngs_modulus;
         for (const bond_break& b : bonds_.breaks().subspan(breaks_booked_)) {
-            const double overlap = r[b.i] + r[b.j] - (x[b.i] - x[b.j]).norm();
-            if (overlap > 0.0) {
-                const double r_eff = r[b.i] * r[b.j] / (r[b.i] + r[b.j]);
-                account_.add_activation(8.0 / 15.0 * e_star * std::sqrt(r_eff) * overlap * overlap *
-                                        std::sqrt(overlap));
+            contact_kinematics k;
+            k.overlap = r[b.i] + r[b.j] - (x[b.i] - x[b.j]).norm();
+            if (k.overlap > 0.0) {
+                k.effective_radius = r[b.i] * r[b.j] / (r[b.i] + r[b.j]);
+                account_.add_activation(law_.normal_energy(k, materials_(0, 0)));
             }
         }
         breaks_booked_ = bonds_.breaks().size();
