@@ -358,3 +358,56 @@ TEST_CASE("compression: a run on 2 or 3 threads gives the bits of the run on one
     params.threads = 0;
     CHECK_THROWS_AS(agglo::uniaxial_compression<>(agg.spheres, agg.bonds, params), agglo::invalid_parameter);
 }
+
+namespace {
+
+// A user's bond law: the solid bond at twice the binder's strengths, counting the chunks it evaluates.
+struct twice_as_strong_bond {
+    agglo::solid_bond inner;
+    std::size_t* chunks;
+    static agglo::solid_bond_parameters doubled(agglo::solid_bond_parameters p) {
+        p.tensile_strength *= 2.0;
+        p.shear_strength *= 2.0;
+        return p;
+    }
+    twice_as_strong_bond(const agglo::solid_bond_parameters& p, std::size_t* counter)
+        : inner(doubled(p)), chunks(counter) {}
+    double evaluate(const agglo::bond_chunk_state& s, std::size_t m, agglo::bond_chunk& c, double spin_dt, double dt,
+                    bool& any_break) const {
+        ++*chunks;
+        return inner.evaluate(s, m, c, spin_dt, dt, any_break);
+    }
+    [[nodiscard]] double elastic_energy(double radius, double length, double stretch, double shear_sq, double bend_sq,
+                                        double twist) const {
+        return inner.elastic_energy(radius, length, stretch, shear_sq, bend_sq, twist);
+    }
+    [[nodiscard]] agglo::bond_stiffness stiffness(double radius, double length) const {
+        return inner.stiffness(radius, length);
+    }
+};
+
+}  // namespace
+
+TEST_CASE("compression: a user's bond law runs the experiment, and it is the law that decides") {
+    auto params = fast_params();
+    params.stop_after_break = false;
+    params.max_deformation = 0.2;
+    std::size_t chunks = 0;
+    agglo::uniaxial_compression<agglo::musen_hertz_mindlin, twice_as_strong_bond> user(
+        small_agglomerate().spheres, small_agglomerate().bonds, params, {}, twice_as_strong_bond(params.binder, &chunks));
+    user.run();
+    CHECK(chunks >= user.steps());  // one chunk (fewer than 256 bonds) per step at least
+    // The same law written as the solid bond at twice the strengths: the same run, bit for bit.
+    auto stronger = params;
+    stronger.binder = twice_as_strong_bond::doubled(params.binder);
+    agglo::uniaxial_compression<agglo::musen_hertz_mindlin> reference(small_agglomerate().spheres,
+                                                                      small_agglomerate().bonds, stronger);
+    reference.run();
+    REQUIRE(user.samples().size() == reference.samples().size());
+    for (std::size_t k = 0; k < user.samples().size(); ++k) CHECK(user.samples()[k].force == reference.samples()[k].force);
+    CHECK(user.broken_bonds() == reference.broken_bonds());
+    CHECK(user.energy_balance_error() == reference.energy_balance_error());
+    // And the strengths matter here: at the binder's own strengths more bonds break by 20 %.
+    const auto weaker = compressed<agglo::musen_hertz_mindlin>(params);
+    CHECK(weaker.broken_bonds() > user.broken_bonds());
+}

@@ -39,6 +39,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -77,7 +78,9 @@
 
 namespace agglo {
 
-template <class Law = musen_hertz_mindlin>
+// Law: the contact law; BondLaw: the bond law (forces/bond_forces.hpp, chunked_bond_law), the solid bond unless a
+// user's is given.
+template <class Law = musen_hertz_mindlin, class BondLaw = solid_bond>
 class uniaxial_compression {
 public:
     using history = history_of<Law>;
@@ -86,9 +89,16 @@ public:
     // docs/design.md. A step count beyond it is a mistaken option, not a run anyone waits for.
     static constexpr double max_steps = 1e11;
 
+    // The bond law from params.binder.
     uniaxial_compression(const sphere_packing& spheres, const bond_set& bonds, const compression_params& params,
                          Law law = {})
-        : params_(params), law_(law), bond_law_(params.binder), pairs_(1.0), wall_contacts_(1.0) {
+        requires std::constructible_from<BondLaw, const solid_bond_parameters&>
+        : uniaxial_compression(spheres, bonds, params, law, BondLaw(params.binder)) {}
+
+    // A bond law of the user's own; params.binder is still checked, and its strengths name the scene's binder.
+    uniaxial_compression(const sphere_packing& spheres, const bond_set& bonds, const compression_params& params, Law law,
+                         BondLaw bond_law)
+        : params_(params), law_(law), bond_law_(bond_law), pairs_(1.0), wall_contacts_(1.0) {
         params_.validate();
         if (params_.threads > 1) pool_ = std::make_unique<thread_pool>(params_.threads);
         if (!std::is_same_v<typename Law::rolling_type, constant_torque_rolling> && params_.rolling_chatter_step != 0.0)
@@ -387,7 +397,7 @@ private:
 
     compression_params params_;
     Law law_;
-    solid_bond bond_law_;
+    BondLaw bond_law_;
     material_table materials_;
     particle_state<true> state_;
     std::vector<plane_wall> walls_;
