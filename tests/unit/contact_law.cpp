@@ -9,6 +9,8 @@
 #include <agglo/spatial/pair_list.hpp>
 #include <agglo/walls/plane_wall.hpp>
 
+#include "linear_spring.hpp"
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -242,31 +244,10 @@ TEST_CASE("driver: excluded pairs feel no contact force until included again") {
                     agglo::invalid_parameter);
 }
 
-namespace {
-
-// A user's normal sub-law that reads no material: a linear spring of its own stiffness, and so says.
-struct own_spring_normal {
-    static constexpr bool needs_rotation = false;
-    using history_type = agglo::no_history;
-    static constexpr double range_extension = 0.0;
-    static constexpr bool reads_pair_properties = false;
-    double stiffness = 5e3;  // N/m
-
-    [[nodiscard]] agglo::normal_response evaluate(const agglo::contact_kinematics& k,
-                                                  const agglo::pair_properties&) const noexcept {
-        agglo::normal_response r;
-        r.stiffness = stiffness;
-        r.force = stiffness * k.overlap;
-        r.energy = 0.5 * r.force * k.overlap;
-        return r;
-    }
-};
-
-}  // namespace
 
 TEST_CASE("a law that reads no material properties is driven without a material table, between spheres and on walls") {
-    using own_law = agglo::contact_law<own_spring_normal>;
-    static_assert(!own_law::reads_pair_properties);
+    using agglo_test::linear_spring_law;
+    static_assert(!linear_spring_law::reads_pair_properties);
     static_assert(agglo::musen_hertz_mindlin::reads_pair_properties);
     agglo::sphere_packing two;
     const double r = 1e-3, overlap = 2e-6;
@@ -274,19 +255,20 @@ TEST_CASE("a law that reads no material properties is driven without a material 
     two.push_back(agglo::vec3(2 * r - overlap, 0, 0), r);
     agglo::particle_state<false> s(two, 2500.0);
     agglo::pair_list<> pairs(1e-5);
-    const own_law law;
+    const linear_spring_law law;
+    const double k = law.normal.stiffness;
     const agglo::contact_options options{1e-7};
     const auto between = agglo::accumulate_contact_forces(s, law, pairs, options);
     CHECK(between.contacts == 1);
     // F = k delta on each, apart along x; U = k delta^2 / 2.
-    CHECK(s.forces()[0].x() == Approx(-5e3 * overlap).epsilon(1e-9));
-    CHECK(s.forces()[1].x() == Approx(5e3 * overlap).epsilon(1e-9));
-    CHECK(between.energy.normal_elastic == Approx(0.5 * 5e3 * overlap * overlap).epsilon(1e-9));
+    CHECK(s.forces()[0].x() == Approx(-k * overlap).epsilon(1e-9));
+    CHECK(s.forces()[1].x() == Approx(k * overlap).epsilon(1e-9));
+    CHECK(between.energy.normal_elastic == Approx(0.5 * k * overlap * overlap).epsilon(1e-9));
 
     std::vector<agglo::plane_wall> walls{agglo::plane_wall(agglo::vec3(-r + overlap, 0, 0), agglo::vec3::UnitX())};
     agglo::wall_contact_list<> on_walls(1e-5);
     const auto at_wall =
         agglo::accumulate_wall_forces(s, law, std::span<agglo::plane_wall>(walls), on_walls, options);
     CHECK(at_wall.contacts == 1);
-    CHECK(s.forces()[0].x() == Approx(-5e3 * overlap + 5e3 * overlap).margin(1e-12));
+    CHECK(s.forces()[0].x() == Approx(-k * overlap + k * overlap).margin(1e-12));
 }

@@ -18,6 +18,8 @@
 #include <agglo/app/verification/integrator.hpp>
 #include <agglo/app/verification/stability.hpp>
 
+#include "linear_spring.hpp"
+
 #include <cmath>
 #include <numbers>
 #include <span>
@@ -161,27 +163,7 @@ TEST_CASE("stiffness step: a contact's stiffnesses are the derivatives of the He
     CHECK(k.bending == 0.0);
 }
 
-namespace {
-
-// A user's normal sub-law, a linear spring of stiffness k_n: the rule must step it by k_n, not by Hertz.
-struct linear_spring_normal {
-    static constexpr bool needs_rotation = false;
-    using history_type = agglo::no_history;
-    static constexpr double range_extension = 0.0;
-    double stiffness = 2e4;  // N/m
-
-    [[nodiscard]] agglo::normal_response evaluate(const agglo::contact_kinematics& k,
-                                                  const agglo::pair_properties&) const noexcept {
-        agglo::normal_response r;
-        r.stiffness = stiffness;
-        r.force = stiffness * k.overlap;
-        r.energy = 0.5 * r.force * k.overlap;
-        return r;
-    }
-};
-using linear_spring_law = agglo::contact_law<linear_spring_normal>;
-
-}  // namespace
+using agglo_test::linear_spring_law;
 
 TEST_CASE("stiffness step: a user's contact law is stepped by its own springs, between particles and on walls") {
     // Two spheres overlapping by 1 um along x, and the first on a wall below it: with a linear spring and no
