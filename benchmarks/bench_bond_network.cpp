@@ -87,8 +87,12 @@ int main(int argc, char** argv) {
             smoke = true;
         } else if (std::strcmp(argv[k], "--out") == 0 && k + 1 < argc) {
             out_dir = argv[++k];
+        } else if (std::strcmp(argv[k], "--help") == 0) {
+            std::printf("usage: bench_bond_network [--smoke] [--out DIR]\n");
+            return 0;
         } else {
-            std::fprintf(stderr, "usage: %s [--smoke] [--out DIR]\n", argv[0]);
+            std::fprintf(stderr, "bench_bond_network: unknown option or missing value '%s'\n"
+                                 "usage: bench_bond_network [--smoke] [--out DIR]\n", argv[k]);
             return 2;
         }
     }

@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <charconv>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -94,8 +95,19 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
     options opt;
+    const char* const usage = "usage: bench_bonds [--smoke] [--out DIR] [--data PREFIX] [--steps N] [--repeats N]";
     for (int k = 1; k < argc; ++k) {
         const std::string arg = argv[k];
+        // A count of steps or repeats: an integer in [1, 1e9].
+        auto count = [&](const std::string& text) {
+            int n = 0;
+            const auto [end, problem] = std::from_chars(text.data(), text.data() + text.size(), n);
+            if (problem != std::errc() || end != text.data() + text.size() || n < 1 || n > 1000000000) {
+                fmt::print(stderr, "bench_bonds: {} = {} is invalid; valid range: [1, 1e9]\n", arg, text);
+                std::exit(2);
+            }
+            return n;
+        };
         auto value = [&]() -> std::string {
             if (k + 1 >= argc) {
                 fmt::print(stderr, "bench_bonds: {} needs a value\n", arg);
@@ -106,10 +118,13 @@ int main(int argc, char** argv) {
         if (arg == "--smoke") opt.smoke = true;
         else if (arg == "--out") opt.out = value();
         else if (arg == "--data") opt.data = value();
-        else if (arg == "--steps") opt.steps = std::stoi(value());
-        else if (arg == "--repeats") opt.repeats = std::stoi(value());
-        else {
-            fmt::print(stderr, "usage: bench_bonds [--smoke] [--out DIR] [--data PREFIX] [--steps N] [--repeats N]\n");
+        else if (arg == "--steps") opt.steps = count(value());
+        else if (arg == "--repeats") opt.repeats = count(value());
+        else if (arg == "--help") {
+            fmt::print("{}\n", usage);
+            return 0;
+        } else {
+            fmt::print(stderr, "bench_bonds: unknown option '{}'\n{}\n", arg, usage);
             return 2;
         }
     }

@@ -34,9 +34,13 @@ int main(int argc, char** argv) {
             smoke = true;
         } else if (arg == "--out" && k + 1 < argc) {
             out = argv[++k];
+        } else if (arg == "--help") {
+            std::printf("usage: bench_generate [--smoke] [--out DIR]\n");
+            return 0;
         } else {
-            std::fprintf(stderr, "usage: bench_generate [--smoke] [--out DIR]\n");
-            return arg == "--help" ? 0 : 2;
+            std::fprintf(stderr, "bench_generate: unknown option or missing value '%s'\n"
+                                 "usage: bench_generate [--smoke] [--out DIR]\n", argv[k]);
+            return 2;
         }
     }
     struct config {

@@ -95,8 +95,12 @@ int main(int argc, char** argv) {
             smoke = true;
         } else if (arg == "--out" && k + 1 < argc) {
             out_dir = argv[++k];
+        } else if (arg == "--help") {
+            std::printf("usage: bench_packing [--smoke] [--out DIR]\n");
+            return 0;
         } else {
-            std::fprintf(stderr, "usage: bench_packing [--smoke] [--out DIR]\n");
+            std::fprintf(stderr, "bench_packing: unknown option or missing value '%s'\n"
+                                 "usage: bench_packing [--smoke] [--out DIR]\n", argv[k]);
             return 2;
         }
     }
