@@ -6,6 +6,7 @@
 
 #include <cstddef>
 
+#include "agglo/bonds/bonded_contact_model.hpp"
 #include "agglo/bonds/solid_bond.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/materials.hpp"
@@ -14,19 +15,6 @@
 #include "agglo/fragments/breakage_measures.hpp"
 
 namespace agglo {
-
-// Contact between two particles joined by an intact bond. `parallel` (default): wherever their surfaces touch, the
-// contact law acts in parallel with the bond, as in Potyondy & Cundall's bonded-particle model. `excluded` (the
-// design notes' reading of MUSEN): no contact while the bond holds; contact resumes when it breaks. Under compression
-// bonded spheres then pass into each other, and a bond that breaks there switches on a Hertz contact at that
-// overlap, whose elastic energy appears from nothing (booked as contact activation energy, so that the energy
-// balance still closes): in the paper's default agglomerate this sets off a chain reaction that breaks every bond
-// within a few per cent of deformation (docs/design.md).
-enum class bonded_contact_model { parallel, excluded };
-// The model's name in options and output files.
-[[nodiscard]] constexpr const char* name_of(bonded_contact_model m) noexcept {
-    return m == bonded_contact_model::excluded ? "excluded" : "parallel";
-}
 
 // What dt_fraction is a fraction of: the smallest Rayleigh time of the particles (the paper's rule, fixed for the
 // run), or the stiffness-based step of the springs acting now (PFC's and Yade's rule, follows the load).
