@@ -146,6 +146,20 @@ if(AGGLO_BUILD_EXAMPLES)
     ARGS --quiet --mixing-ratio 1 --max-deformation 0.004 --wall-speed 0.2 --time-step stiffness --dt-fraction 0.8
          --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-stiffness-step
     FILES breakage.json JSON breakage.json KEYS time_step_rule mean_dt_s rayleigh_time_s energy_balance_error)
+  # A scene of the program's own on the compression's physics (experiments/bonded_dem.hpp): the first look's
+  # agglomerate thrown at the wall fast enough to break it, obliquely, and the inputs it refuses.
+  agglo_example_test(impact-breaks agglo-impact
+    ARGS --mixing-ratio 1 --agglomerate-radius 2.5e-3 --speed 30 --angle 20 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/impact-breaks
+    OUTPUT_TEXT "breakage by the paper's criterion: yes" FILES wall_force.csv impact.json
+    JSON impact.json KEYS broken_bonds largest_fragment_volume_fraction normal_restitution energy_balance_error)
+  agglo_example_test(impact-bad-speed agglo-impact ARGS --speed -1 EXPECT_FAIL
+    ERROR_TEXT "--speed = -1 is invalid; valid range: (0, 1000]")
+  agglo_example_test(impact-bad-angle agglo-impact ARGS --angle 90 EXPECT_FAIL
+    ERROR_TEXT "--angle = 90 is invalid; valid range: [0, 90)")
+  agglo_example_test(impact-in-with-seed agglo-impact ARGS --in ${first_look} --seed 3 EXPECT_FAIL
+    ERROR_TEXT "--seed does not apply with --in")
+  agglo_example_test(impact-unknown-flag agglo-impact ARGS --frobnicate EXPECT_FAIL
+    ERROR_TEXT "unknown option '--frobnicate' (see agglo-impact --help)")
   agglo_example_test(compress-bad-time-step agglo-compress ARGS --time-step adaptive EXPECT_FAIL
     ERROR_TEXT "--time-step: 'adaptive' is not one of rayleigh, stiffness")
   agglo_example_test(compress-bad-speed agglo-compress ARGS --wall-speed -1 EXPECT_FAIL
