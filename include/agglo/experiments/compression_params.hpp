@@ -39,7 +39,10 @@ struct compression_params {
     double output_interval = 0.4e-3;   // s between recorded samples of the force curve, > 0
     bool stop_after_break = false;     // stop stop_margin after the primary breakage instead of at max_deformation
     double stop_margin = 0.02;         // extra displacement / initial height after the breakage, >= 0
-    double skin_fraction = 0.4;        // Verlet skin / smallest particle radius, > 0
+    // Verlet skin / smallest particle radius, > 0. The results do not depend on it, bit for bit (the lists hold
+    // every touching pair whatever the skin, in (i, j) order); 0.15 was the fastest of 0.07 to 0.4, 8 % faster than
+    // the 0.4 before it (docs/benchmarks.md, "The Verlet skin").
+    double skin_fraction = 0.15;
     double thick_bond_radius = 0.15e-3;  // m: bonds thicker than this count as thick (k_b (r1 + r2) / 2 in the paper)
     breakage_criterion criterion{};
     bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
