@@ -130,8 +130,35 @@ public:
     [[nodiscard]] double released_energy() const noexcept { return released_energy_; }
     [[nodiscard]] double dissipated_energy() const noexcept { return dissipated_energy_; }
 
+    // Gives every bond `columns` (at most max_law_state_columns) columns of a bond law's own state, zero where they
+    // are new (bonds/bond_chunk.hpp); the force driver asks for the law's state_columns before evaluating it.
+    void reserve_law_state(std::size_t columns) {
+        if (columns > max_law_state_columns)
+            throw invalid_parameter("state_columns", static_cast<double>(columns),
+                                    "[0, " + std::to_string(max_law_state_columns) + "]");
+        while (law_state_.size() < columns) law_state_.emplace_back(size(), 0.0);
+    }
+    [[nodiscard]] std::size_t law_state_columns() const noexcept { return law_state_.size(); }
+    [[nodiscard]] double law_state(std::size_t column, std::size_t k) const { return law_state_[column][k]; }
+
     // The stored state of bonds from `begin` on, for a bond law evaluating a chunk of them (bonds/bond_chunk.hpp).
     [[nodiscard]] bond_chunk_state chunk_state(std::size_t begin) noexcept {
+        bond_chunk_state s = chunk_state_of_the_solid_bond(begin);
+        for (std::size_t c = 0; c < law_state_.size(); ++c) s.law_state[c] = law_state_[c].data() + begin;
+        return s;
+    }
+
+    // Every member, for checkpoints (io/binary_archive.hpp): restoring gives back exactly this state.
+    template <class Archive>
+    void serialize(Archive& a) {
+        a(i_, j_, id_, radius_, length0_, area_over_length0_, previous_, inverse_previous_length_, shear_, bend_,
+          twist_, law_state_, break_code_, breaks_, created_, evaluated_, released_energy_, dissipated_energy_);
+    }
+
+private:
+    friend struct detail::bond_state_access;
+
+    [[nodiscard]] bond_chunk_state chunk_state_of_the_solid_bond(std::size_t begin) noexcept {
         return {radius_.data() + begin,
                 length0_.data() + begin,
                 area_over_length0_.data() + begin,
@@ -140,18 +167,9 @@ public:
                 {shear_[0].data() + begin, shear_[1].data() + begin, shear_[2].data() + begin},
                 {bend_[0].data() + begin, bend_[1].data() + begin, bend_[2].data() + begin},
                 twist_.data() + begin,
-                break_code_.data() + begin};
+                break_code_.data() + begin,
+                {}};
     }
-
-    // Every member, for checkpoints (io/binary_archive.hpp): restoring gives back exactly this state.
-    template <class Archive>
-    void serialize(Archive& a) {
-        a(i_, j_, id_, radius_, length0_, area_over_length0_, previous_, inverse_previous_length_, shear_, bend_,
-          twist_, break_code_, breaks_, created_, evaluated_, released_energy_, dissipated_energy_);
-    }
-
-private:
-    friend struct detail::bond_state_access;
 
     template <PointSet P>
     static std::size_t checked_count(const P& points) {
@@ -202,6 +220,7 @@ private:
     std::vector<double> shear_[3];                 // N
     std::vector<double> bend_[3];                  // N m
     std::vector<double> twist_;                    // N m
+    std::vector<std::vector<double>> law_state_;   // a bond law's own columns (reserve_law_state)
     // The force driver's break decision of the last call: 0 intact, else the bond_break_criterion bits that are set.
     std::vector<double> break_code_;
     std::vector<bond_break> breaks_;

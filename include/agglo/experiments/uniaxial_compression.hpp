@@ -237,9 +237,9 @@ public:
     }
 
 private:
-    // "aglocpr7": the version changes with the default law or the layout, so that a checkpoint is never continued
+    // "aglocpr8": the version changes with the default law or the layout, so that a checkpoint is never continued
     // under another law or read with another layout (docs/design.md, "Runs that are interrupted").
-    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707237ULL ^ sizeof(history);
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707238ULL ^ sizeof(history);
 
     // The scene (its state and energy account, bonded_dem::archive), then the breakage monitor and the record.
     template <class Archive>

@@ -10,7 +10,9 @@
 //       the loads of m bonds from their kinematics, the stored state updated, breaks coded (bond_chunk_state's
 //       break_code), returning the energy dissipated (J);
 //   double elastic_energy(double radius, double reference_length, double stretch, double shear_force_sq,
-//       double bending_moment_sq, double twisting_moment)   the energy a bond holds, J (booked when it breaks).
+//       double bending_moment_sq, double twisting_moment)   the energy a bond holds, J (booked when it breaks);
+// and, where its physics needs history of its own, static constexpr std::size_t state_columns: that many columns
+// per bond (bond_chunk_state::law_state), kept with the bonds through breaks and checkpoints.
 //
 // Time integration (integrate/leapfrog.hpp): call this inside the force callable with time = integrator.time() and
 // dt = integrator.dt(). The positions are at t and the velocities and spins at t - dt/2. The first call after
@@ -101,6 +103,7 @@ struct bond_state_access {
                     b.bend_[c][kept] = b.bend_[c][k];
                 }
                 b.twist_[kept] = b.twist_[k];
+                for (std::vector<double>& column : b.law_state_) column[kept] = column[k];
             }
             ++kept;
         }
@@ -117,6 +120,7 @@ struct bond_state_access {
             b.bend_[c].resize(kept);
         }
         b.twist_.resize(kept);
+        for (std::vector<double>& column : b.law_state_) column.resize(kept);
         b.break_code_.resize(kept);
         return std::span<const bond_break>(b.breaks_).subspan(logged);
     }
@@ -191,6 +195,7 @@ bond_forces_result accumulate_bond_forces(S& state, bond_state& bonds, const Bon
     auto torque = state.torques();
     const auto particles = static_cast<std::size_t>(std::ranges::size(x));
 
+    if constexpr (requires { BondLaw::state_columns; }) bonds.reserve_law_state(BondLaw::state_columns);
     bool& evaluated = access::evaluated(bonds);
     const double spin_dt = evaluated ? dt : 0.0;
     evaluated = true;
