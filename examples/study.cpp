@@ -49,7 +49,7 @@ struct program_options {
     std::uint64_t workers = 0, shard = 0, shards = 1;
     std::string indices;
     double checkpoint_interval = 60.0;
-    bool quick = false, fast = false, quiet = false;
+    bool quick = false, fast = false, faithful = false, quiet = false;
     agglo::cli::compression_choices choice;
     std::uint64_t max_iterations = 0;
 };
@@ -79,6 +79,11 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
              "I |w| / (0.1 T_R x the wall's speed-up) as it is at the paper's settings (docs/design.md, \"Rolling\"), "
              "each run stopped after its breakage (prints what it changes; explicit options win)",
              &o.fast);
+    cli.flag("--faithful",
+             "the paper's study at 30x fewer steps, within the error of 25 agglomerates paired with the paper's "
+             "settings: wall 10x faster (0.2 m/s), step 3x longer, the rolling cap at the step, each run stopped "
+             "after its breakage (docs/benchmarks.md; prints what it changes; explicit options win)",
+             &o.faithful);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     cli.option("--agglomerate-radius", "M", "radius r of the agglomerates, m", &g.agglomerate_radius);
     cli.option("--large-radius", "M", "radius r1 of large particles, m", &g.large_radius);
@@ -172,8 +177,9 @@ std::optional<command> parse_command(int argc, char** argv) {
     );
     bind_options(cli, c.settings, c.o);
     if (!cli.parse(parsed_argc, args.data())) return std::nullopt;
-    if (c.o.quick && c.o.fast) throw agglo::cli::usage_error("--quick and --fast: choose one preset");
-    const char* preset_name = c.o.quick ? "--quick" : "--fast";
+    if (int(c.o.quick) + int(c.o.fast) + int(c.o.faithful) > 1)
+        throw agglo::cli::usage_error("--quick, --fast and --faithful: choose one preset");
+    const char* preset_name = c.o.quick ? "--quick" : c.o.fast ? "--fast" : "--faithful";
     if (c.merging && !c.compare_folders.empty()) throw agglo::cli::usage_error("--merge and --compare: choose one");
     if (c.merging) {
         if (c.merge_folders.empty()) throw agglo::cli::usage_error("--merge needs at least one folder");
@@ -189,6 +195,7 @@ std::optional<command> parse_command(int argc, char** argv) {
     const auto given = [&cli](std::string_view option) { return cli.given(option); };
     if (c.o.quick) preset = agglo::study::apply_quick(c.settings, given);
     if (c.o.fast) preset = agglo::study::apply_fast(c.settings, given);
+    if (c.o.faithful) preset = agglo::study::apply_faithful(c.settings, given);
     // Checked here, before any work, so that under MPI every rank refuses bad input alike.
     agglo::cli::validate_compression_options(c.settings.compression, c.o.choice);
     agglo::cli::with_flag_names(study_flag_names(), [&] { c.settings.validate(); });

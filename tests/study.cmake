@@ -63,7 +63,8 @@ if(AGGLO_BUILD_EXAMPLES)
     ERROR_TEXT "--shard = 2 is invalid; valid range: [0, --shards) with --shards = 2")
   agglo_example_test(study-bad-speed agglo-study ARGS --wall-speed -1 EXPECT_FAIL
     ERROR_TEXT "--wall-speed = -1 is invalid; valid range: (0, inf)")
-  agglo_example_test(study-two-presets agglo-study ARGS --quick --fast EXPECT_FAIL ERROR_TEXT "--quick and --fast: choose one preset")
+  agglo_example_test(study-two-presets agglo-study ARGS --fast --faithful EXPECT_FAIL
+    ERROR_TEXT "--quick, --fast and --faithful: choose one preset")
   agglo_example_test(study-merge-nothing agglo-study ARGS --merge EXPECT_FAIL ERROR_TEXT "--merge needs at least one folder")
   agglo_example_test(study-merge-missing agglo-study ARGS --merge /nonexistent EXPECT_FAIL
     ERROR_TEXT "/nonexistent/study.json does not exist: not an agglo-study output folder")

@@ -392,6 +392,34 @@ TEST_CASE("study: the --fast preset changes the wall speed, the step, the rollin
     CHECK(settings_manifest(fast) != settings_manifest(paper));  // no resume or merge across the two
 }
 
+TEST_CASE("study: the --faithful preset changes the wall speed, the step, the rolling cap, the sampling, the stop") {
+    study_settings paper, faithful;
+    faithful.compression.rolling_chatter_step = 3.0;  // a cap the user did not name is set back to the step's
+    const auto changes = apply_faithful(faithful);
+    CHECK(faithful.compression.wall_speed == faithful_wall_speed);
+    CHECK(faithful.compression.wall_speed == Approx(10 * paper.compression.wall_speed).epsilon(1e-12));
+    CHECK(faithful.compression.dt_fraction == faithful_dt_fraction);
+    CHECK(faithful.compression.rolling_chatter_step == 0.0);
+    CHECK(faithful.compression.output_interval == Approx(paper_output_interval(faithful_wall_speed)).epsilon(1e-12));
+    CHECK(faithful.compression.stop_after_break);
+    CHECK(faithful.rolling == paper.rolling);
+    CHECK(faithful.count == paper.count);
+    CHECK(faithful.compression.binder.tensile_strength == paper.compression.binder.tensile_strength);
+    CHECK_NOTHROW(faithful.validate());
+    REQUIRE(changes.size() == 5);
+    CHECK(changes[0].option == "--wall-speed");
+    CHECK(changes[1].option == "--dt-fraction");
+    CHECK(changes[2].option == "--rolling-chatter-step");
+    CHECK(settings_manifest(faithful) != settings_manifest(paper));
+
+    study_settings named;  // an option the user named stays
+    named.compression.dt_fraction = 0.1;
+    const auto kept = apply_faithful(named, [](std::string_view option) { return option == "--dt-fraction"; });
+    CHECK(named.compression.dt_fraction == 0.1);
+    CHECK(kept[1].given);
+    CHECK(kept[1].value == "0.3");
+}
+
 TEST_CASE("study: a preset leaves the options a user named, and derives the rest from the final wall speed") {
     study_settings slower;
     slower.compression.wall_speed = 0.1;

@@ -221,4 +221,32 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
     return c;
 }
 
+// The paper's study at 30 times fewer steps, measured against the paper's settings on the same agglomerates: the
+// wall 10 times faster (0.2 m/s), the step 3 times longer (0.3 T_R), the rolling cap at the step as at the paper's
+// settings, each run stopped shortly after its primary breakage. Why these: the breakage lags the wall, so a faster
+// wall breaks later in proportion to its speed (on 25 pairs, deformation at breakage +2 % at 0.2 m/s, +4 to +7 %
+// at 0.5 m/s, +8 to +11 % at --fast's 1 m/s), while the step hardly matters at 0.2 m/s (0.3 against 0.1 T_R: a
+// median +0.5 % on 23 pairs), nor does the cap's scaling help (at 0.2 m/s a cap scaled with the wall broke 4.5 %
+// later, the cap at the step 2 %). docs/benchmarks.md, "A preset within the pairs' error", has the figures.
+inline constexpr double faithful_wall_speed = 0.2;   // m/s
+inline constexpr double faithful_dt_fraction = 0.3;  // of the smallest Rayleigh time
+
+[[nodiscard]] inline std::vector<preset_change> apply_faithful(study_settings& s, const option_given& given = {}) {
+    std::vector<preset_change> c;
+    auto& comp = s.compression;
+    const compression_params paper;
+    detail::preset_one(c, given, "--wall-speed", comp.wall_speed, faithful_wall_speed,
+                       fmt::format("{}", faithful_wall_speed),
+                       fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps",
+                                   faithful_wall_speed / paper.wall_speed));
+    detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, faithful_dt_fraction,
+                       fmt::format("{:.3g}", faithful_dt_fraction),
+                       fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps",
+                                   faithful_dt_fraction / paper.dt_fraction));
+    detail::preset_one(c, given, "--rolling-chatter-step", comp.rolling_chatter_step, 0.0, "0",
+                       "the rolling cap at the step, as at the paper's settings");
+    detail::preset_sampling_and_stop(c, given, comp);
+    return c;
+}
+
 }  // namespace agglo::study
