@@ -60,9 +60,9 @@ agglo::vec3 centre_of_mass_velocity(const agglo::particle_state<true>& s) {
 int main(int argc, char** argv) {
     options o;
     agglo::cli::parser cli("agglo-impact",
-                           "Throws one agglomerate of the paper's model at a fixed steel wall and reports its breakage:\n"
-                           "the scene of agglo-compress (the paper's contact law, solid bonds and materials) with the\n"
-                           "wall still and the agglomerate moving. SI units.");
+                           "Throws one agglomerate of the paper's model at a fixed steel wall and reports its\n"
+                           "breakage: the scene of agglo-compress (the paper's contact law, solid bonds and\n"
+                           "materials) with the wall still and the agglomerate moving. SI units.");
     cli.option("--speed", "V", "impact speed, m/s, (0, 1000]", &o.speed);
     cli.option("--angle", "DEG", "angle of the velocity from the wall's normal, degrees, [0, 90)", &o.angle);
     cli.option("--mixing-ratio", "A", "volume fraction a of large particles, [0, 1]", &o.mixing_ratio);
@@ -87,8 +87,9 @@ int main(int argc, char** argv) {
             agglo::agglomerate_params g;
             g.mixing_ratio = o.mixing_ratio;
             g.agglomerate_radius = o.agglomerate_radius;
-            agglo::cli::with_flag_names({{"mixing_ratio", "--mixing-ratio"}, {"agglomerate_radius", "--agglomerate-radius"}},
-                                        [&] { g.validate(); });
+            agglo::cli::with_flag_names(
+                {{"mixing_ratio", "--mixing-ratio"}, {"agglomerate_radius", "--agglomerate-radius"}},
+                [&] { g.validate(); });
             agglo::cli::require_agglomerate_memory(g, agglo::cli::generation_bytes_per_particle);
             agg = agglo::generate_agglomerate(g, o.seed);
         } else {
@@ -174,6 +175,9 @@ int main(int argc, char** argv) {
         agglo::io::json_object j;
         j.add("impact_speed_m_per_s", o.speed)
             .add("impact_angle_deg", o.angle)
+            .add("mixing_ratio", o.in.empty() ? o.mixing_ratio : std::nan(""))
+            .add("seed", o.seed)
+            .add("bond_strength_Pa", o.bond_strength)
             .add("n_particles", static_cast<std::uint64_t>(spheres.size()))
             .add("n_bonds", static_cast<std::uint64_t>(agg.bonds.size()))
             .add("broken_bonds", static_cast<std::uint64_t>(monitor.broken_bonds()))
@@ -203,7 +207,8 @@ int main(int argc, char** argv) {
             fmt::print("{} particles at {:g} m/s, {:g} degrees: {} of {} bonds broken, largest fragment {:.3f} of the "
                        "volume, breakage by the paper's criterion: {}; rebound {:.3g} m/s{}; energy balance error "
                        "{:.1e}; {} steps in {:.1f} s; wrote {}\n",
-                       spheres.size(), o.speed, o.angle, monitor.broken_bonds(), agg.bonds.size(), now.largest_fragment_volume_fraction,
+                       spheres.size(), o.speed, o.angle, monitor.broken_bonds(), agg.bonds.size(),
+                       now.largest_fragment_volume_fraction,
                        monitor.breakage().detected ? "yes" : "no", rebound.z(),
                        left_wall ? "" : " (still at the wall at --max-time)", balance_error, scene.steps(), runtime,
                        o.out.string());

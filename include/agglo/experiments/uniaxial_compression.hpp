@@ -3,8 +3,9 @@
 //
 // The scene (a bonded_dem, experiments/bonded_dem.hpp, which steps it): particles of one material (glass) joined by
 // solid bonds (bonded-particle model, binder material), a fixed lower wall touching the lowest particle and an upper
-// wall touching the highest one, moving down at constant speed; the contact law (a compile-time parameter, MUSEN's Hertz-Mindlin with constant rolling torque by default)
-// acts between particles (beside an intact bond too, by default: bonded_contact_model) and with the walls. Leapfrog
+// wall touching the highest one, moving down at constant speed; the contact law (a compile-time parameter, MUSEN's
+// Hertz-Mindlin with constant rolling torque by default) acts between particles (beside an intact bond too, by
+// default: bonded_contact_model) and with the walls. Leapfrog
 // integration with dt = dt_fraction x the smallest Rayleigh time, or (time_step_rule::stiffness) dt_fraction x the
 // stiffness-based step of the bonds and contacts acting now (integrate/stiffness_timestep.hpp), recomputed every
 // stiffness_interval steps as the load stiffens the contacts. The run stops at max_deformation of the initial
@@ -61,7 +62,6 @@
 #include "agglo/experiments/compression_params.hpp"
 #include "agglo/fragments/breakage_monitor.hpp"
 #include "agglo/fragments/fragments.hpp"
-#include "agglo/integrate/stability_guard.hpp"
 #include "agglo/integrate/stiffness_timestep.hpp"
 #include "agglo/integrate/timestep.hpp"
 #include "agglo/io/binary_archive.hpp"
@@ -217,7 +217,8 @@ public:
     // same samples, breaks and breakage, bit for bit. Damaged bytes are an error before any value is used.
     [[nodiscard]] std::string checkpoint() const {
         io::binary_writer a;
-        a(checkpoint_magic, static_cast<std::uint64_t>(scene_.state().size()), static_cast<std::uint64_t>(initial_bonds()));
+        a(checkpoint_magic, static_cast<std::uint64_t>(scene_.state().size()),
+          static_cast<std::uint64_t>(initial_bonds()));
         archive_state(a, *const_cast<uniaxial_compression*>(this));
         return io::seal(a.bytes());
     }
