@@ -3,8 +3,8 @@
 // bonds' stored state up to date through a bond_chunk_state (pointers into the bond_state's arrays), and the driver
 // adds the loads to the particles. A law whose physics needs more history than the solid bond's (a damage variable,
 // a plastic strain) declares static constexpr std::size_t state_columns and finds its columns in law_state. Chunks
-// are sized so that a chunk's kinematics and loads stay in L1 cache between
-// the passes (11 arrays of 256 doubles = 22 KiB, on the stack). Cost: none; these are the interface's types.
+// are sized so that a chunk's kinematics and loads stay in L1 cache between the passes (11 arrays of 256 doubles =
+// 22 KiB, on the stack). Cost: none; these are the interface's types.
 #pragma once
 
 #include <cstddef>

@@ -22,7 +22,6 @@
 #include <cstdint>
 #include <memory>
 #include <span>
-#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -51,7 +50,7 @@ namespace agglo {
 
 struct bonded_dem_options {
     double dt = 0.0;    // s, > 0: the first step (set_dt changes it)
-    double skin = 0.0;  // m, > 0: the Verlet skin of the pair lists
+    double skin = 0.0;  // m, > 0: the Verlet skin of the pair lists (the results do not depend on it)
     bonded_contact_model bonded_contacts = bonded_contact_model::parallel;
     double local_damping = 0.0;  // alpha of Cundall's local damping, [0, 1); 0: none
     // Constant-torque rolling only: the cap's tau, s (0: the step's kick), unless rolling_chatter asks for no cap.
