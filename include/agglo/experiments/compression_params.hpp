@@ -40,8 +40,8 @@ struct compression_params {
     bool stop_after_break = false;     // stop stop_margin after the primary breakage instead of at max_deformation
     double stop_margin = 0.02;         // extra displacement / initial height after the breakage, >= 0
     // Verlet skin / smallest particle radius, > 0. The results do not depend on it, bit for bit (the lists hold
-    // every touching pair whatever the skin, in (i, j) order); 0.15 was the fastest of 0.07 to 0.4, 8 % faster than
-    // the 0.4 before it (docs/benchmarks.md, "The Verlet skin").
+    // every touching pair whatever the skin, in (i, j) order); 0.15 is the fastest of 0.07 to 0.4 measured, 8 %
+    // faster than 0.4 (docs/benchmarks.md, "The Verlet skin").
     double skin_fraction = 0.15;
     double thick_bond_radius = 0.15e-3;  // m: bonds thicker than this count as thick (k_b (r1 + r2) / 2 in the paper)
     breakage_criterion criterion{};
