@@ -132,6 +132,28 @@ TEST_CASE("bonded_dem: the energy account of a thrown agglomerate closes with it
     }
 }
 
+TEST_CASE("bonded_dem: a fixed particle carries no kinetic energy, and the account still closes") {
+    // One particle held (inverse mass and inertia zero, at rest), the rest thrown past it: a held particle does no
+    // work, so the balance closes as before, and its kinetic energy is zero, not 0/0.
+    const auto& agg = small_agglomerate();
+    agglo::particle_state<true> particles(agg.spheres, glass.density);
+    for (auto& v : particles.velocities()) v = agglo::vec3(0, 0, -2.0);
+    particles.velocities()[0] = agglo::vec3::Zero();
+    particles.inverse_masses()[0] = 0.0;
+    particles.inverse_inertias()[0] = 0.0;
+    agglo::bonded_dem_options options;
+    options.dt = 0.1 * agglo::rayleigh_time(glass, smallest_radius());
+    options.skin = 0.4 * smallest_radius();
+    agglo::bonded_dem<> scene(std::move(particles), agglo::material_table(glass, friction), {},
+                              agglo::bond_state(agg.spheres, agg.bonds), options);
+    const double initial = scene.kinetic_energy();
+    REQUIRE(std::isfinite(initial));
+    for (int k = 0; k < 5000; ++k) (void)scene.step();
+    CHECK(scene.state().positions()[0] == agg.spheres.centres[0]);
+    CHECK(std::isfinite(scene.energy_balance_residual()));
+    CHECK(std::abs(scene.energy_balance_residual()) < 2e-3 * initial);
+}
+
 TEST_CASE("bonded_dem: a scene read back from its archive continues bit for bit") {
     auto whole = thrown_at_floor(8.0, 5e6);
     for (int k = 0; k < 3000; ++k) (void)whole.step();

@@ -157,18 +157,11 @@ public:
         for (const plane_wall& w : walls_) work += w.work();
         return work;
     }
+    // Of the stored velocities (integrate/stability_guard.hpp, which only reads them); fixed particles carry none.
     [[nodiscard]] double kinetic_energy() const {
-        double e = 0.0;
-        const auto v = state_.velocities();
-        const auto w = state_.angular_velocities();
-        const auto im = state_.inverse_masses();
-        const auto ii = state_.inverse_inertias();
-        for (std::size_t i = 0; i < state_.size(); ++i)
-            e += 0.5 * (v[i].squaredNorm() / im[i] + w[i].squaredNorm() / ii[i]);
-        return e;
+        return agglo::kinetic_energy(const_cast<particle_state<true>&>(state_));
     }
-    // Energy now (kinetic, stored, dissipated, released) less what entered (J); a fixed particle (inverse mass 0)
-    // has no kinetic energy to count, so a scene with one must keep it at rest.
+    // Energy now (kinetic, stored, dissipated, released) less what entered (J).
     [[nodiscard]] double energy_balance_residual() const {
         return account_.residual(kinetic_energy(), state_.positions(), bonds_, bond_law_, wall_work());
     }
