@@ -134,3 +134,58 @@ TEST_CASE("midpoint_work: the energy residual with mid-step losses falls as dt^2
     const double order_booked = mindlin.residual_booked / mindlin_fine.residual_booked;
     CHECK(order_booked < 2.5);
 }
+
+TEST_CASE("midpoint losses skip the particles no contact acted on, and give the bits of the full pass") {
+    // 200 particles, of which one in five receives terms: the losses must equal, bit for bit, the formula summed
+    // over every particle in index order (the untouched ones contribute exact zeros), and a reset must leave every
+    // entry zero again, the touched ones included.
+    agglo::rng g(3);
+    agglo::sphere_packing spheres;
+    for (int i = 0; i < 200; ++i) spheres.push_back(agglo::vec3(i * 1e-3, 0.0, 0.0), 2.5e-4);
+    agglo::particle_state<true> state(spheres, glass.density);
+    for (std::size_t i = 0; i < state.size(); ++i) {
+        state.velocities()[i] = g.in_unit_ball();
+        state.angular_velocities()[i] = 100.0 * g.in_unit_ball();
+        state.forces()[i] = 1e-3 * g.in_unit_ball();
+        state.torques()[i] = 1e-7 * g.in_unit_ball();
+    }
+    agglo::dissipative_contact_terms terms;
+    terms.reset(state.size());
+    for (int step = 0; step < 3; ++step) {
+        terms.reset(state.size());
+        for (std::size_t i = static_cast<std::size_t>(step); i < state.size(); i += 5) {
+            agglo::contact_result r;
+            r.tangential_force = 1e-3 * g.in_unit_ball();
+            r.normal_damping_force = 1e-3 * g.in_unit_ball();
+            r.rolling_torque_i = 1e-7 * g.in_unit_ball();
+            r.rolling_torque_j = 1e-7 * g.in_unit_ball();
+            r.sliding = i % 2 == 0;
+            agglo::contact_kinematics k;
+            k.normal = g.in_unit_ball().normalized();
+            k.lever_i = k.lever_j = 2.4e-4;
+            terms.add_pair(i, (i + 1) % state.size(), r, k);
+        }
+        const double dt = 1e-7, kick = 1e-7;
+        const agglo::midpoint_losses sparse = agglo::contact_losses_midpoint(state, terms, dt, kick);
+        double damping = 0.0, slip = 0.0, rolling = 0.0;
+        for (std::size_t i = 0; i < state.size(); ++i) {
+            const agglo::vec3 v = state.velocities()[i] - (0.5 * kick * state.inverse_masses()[i]) * state.forces()[i];
+            const agglo::vec3 w =
+                state.angular_velocities()[i] - (0.5 * kick * state.inverse_inertias()[i]) * state.torques()[i];
+            damping += terms.damping_force[i].dot(v) + terms.damping_torque[i].dot(w);
+            slip += terms.slip_force[i].dot(v) + terms.slip_torque[i].dot(w);
+            rolling += terms.rolling_torque[i].dot(w);
+        }
+        CHECK(sparse.damping == terms.damping_wall_power * dt - damping * kick - terms.damping_energy_change);
+        CHECK(sparse.slip == terms.slip_wall_power * dt - slip * kick - terms.slip_energy_change);
+        CHECK(sparse.rolling == -rolling * kick);
+        CHECK(sparse.damping != 0.0);
+    }
+    terms.reset(state.size());
+    for (std::size_t i = 0; i < state.size(); ++i) {
+        REQUIRE(terms.acted[i] == 0);
+        REQUIRE(terms.damping_force[i].isZero(0.0));
+        REQUIRE(terms.slip_torque[i].isZero(0.0));
+        REQUIRE(terms.rolling_torque[i].isZero(0.0));
+    }
+}

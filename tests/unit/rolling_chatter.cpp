@@ -129,6 +129,7 @@ capped_run capped_resistance(double spin_rate, double dt, double tau, int steps)
             const agglo::vec3 rolling = sphere.rolling_torque(st, dt);
             drive = -spring * (angle - spin_rate * integrator.time());
             st.torques()[0] = agglo::vec3(0, 0, drive) + rolling;
+            terms.mark(0);
             terms.rolling_torque[0] = rolling;
             agglo::cap_rolling_torque_at_chatter_mean(st, tau, terms);
         });
@@ -200,7 +201,8 @@ TEST_CASE("the default rolling law, capped at the step, stops a free spin exactl
             integrator.step(state, [&](agglo::particle_state<true>& st) {
                 const agglo::vec3 rolling = sphere.rolling_torque(st, dt);
                 st.torques()[0] = rolling;
-                terms.rolling_torque[0] = rolling;
+                terms.mark(0);
+            terms.rolling_torque[0] = rolling;
                 if (capped) agglo::cap_rolling_torque_at_chatter_mean(st, dt, terms);
             });
             spins.push_back(state.angular_velocities()[0].z());

@@ -56,6 +56,7 @@ void apply_local_damping(S& state, double alpha, double kick, dissipative_contac
         const vec3 torque_change(damp(torque.x(), spin.x()), damp(torque.y(), spin.y()), damp(torque.z(), spin.z()));
         f[i] = force + force_change;
         t[i] = torque + torque_change;
+        terms.mark(i);
         terms.damping_force[i] += force_change;
         terms.damping_torque[i] += torque_change;
     }

@@ -16,7 +16,7 @@
 // and contact_losses_midpoint() turns the sums into losses: loss = -(sum F . v(t) + M . w(t)) dt + (the same forces
 // at wall contacts) . v_wall dt - (the change of the tangential springs' energy). A tangential spring's own force is
 // not dissipative, which is why the spring energy change of the contacts in each group is taken off.
-// Cost: O(contacts) additions in the drivers, O(N) per step here.
+// Cost: O(contacts) additions in the drivers; here a byte per particle and O(particles in contact) arithmetic.
 #pragma once
 
 #include <algorithm>
@@ -34,23 +34,43 @@ struct dissipative_contact_terms {
     std::vector<vec3> damping_force, damping_torque;  // N, N m per particle
     std::vector<vec3> slip_force, slip_torque;
     std::vector<vec3> rolling_torque;
+    // 1 for a particle whose sums above were added to in this step (add_pair, add_wall, or mark() before writing
+    // them directly); the others hold zeros, and the per-particle passes (contact_losses_midpoint, the rolling cap,
+    // reset) skip them: adding a zero changes no sum, so the result is that of the full pass, while early in a
+    // compression, when few particles touch, a pass costs a byte per particle instead of five vectors.
+    std::vector<unsigned char> acted;
     double damping_energy_change = 0.0, slip_energy_change = 0.0;  // tangential springs of the group, J
     double damping_wall_power = 0.0, slip_wall_power = 0.0;        // sum of F . v_wall at wall contacts, W
 
     // Empties the sums for a new step, sized for `particles`.
     void reset(std::size_t particles) {
-        for (auto* field : {&damping_force, &damping_torque, &slip_force, &slip_torque, &rolling_torque}) {
-            field->resize(particles);
-            std::fill(field->begin(), field->end(), vec3::Zero());
+        if (acted.size() != particles) {
+            for (auto* field : {&damping_force, &damping_torque, &slip_force, &slip_torque, &rolling_torque})
+                field->assign(particles, vec3::Zero());
+            acted.assign(particles, 0);
+        } else {
+            for (std::size_t i = 0; i < particles; ++i) {
+                if (acted[i] == 0) continue;
+                damping_force[i].setZero();
+                damping_torque[i].setZero();
+                slip_force[i].setZero();
+                slip_torque[i].setZero();
+                rolling_torque[i].setZero();
+                acted[i] = 0;
+            }
         }
         damping_energy_change = slip_energy_change = 0.0;
         damping_wall_power = slip_wall_power = 0.0;
     }
 
+    // Particle i's sums are about to be written directly.
+    void mark(std::size_t i) noexcept { acted[i] = 1; }
+
     [[nodiscard]] std::size_t size() const noexcept { return damping_force.size(); }
 
     // A particle-particle contact: r.force acts on i, its opposite on j.
     void add_pair(std::size_t i, std::size_t j, const contact_result& r, const contact_kinematics& k) noexcept {
+        acted[i] = acted[j] = 1;
         const vec3 moment = k.normal.cross(r.tangential_force);
         std::vector<vec3>& force = r.sliding ? slip_force : damping_force;
         std::vector<vec3>& torque = r.sliding ? slip_torque : damping_torque;
@@ -68,6 +88,7 @@ struct dissipative_contact_terms {
     // A contact of particle i with a wall moving at wall_velocity.
     void add_wall(std::size_t i, const contact_result& r, const contact_kinematics& k,
                   const vec3& wall_velocity) noexcept {
+        acted[i] = 1;
         const vec3 moment = k.normal.cross(r.tangential_force);
         if (r.sliding) {
             slip_force[i] += r.tangential_force;
@@ -106,6 +127,7 @@ template <RotationalState S>
     auto inverse_inertia = state.inverse_inertias();
     double damping = 0.0, slip = 0.0, rolling = 0.0;
     for (std::size_t i = 0; i < terms.size(); ++i) {
+        if (terms.acted[i] == 0) continue;
         const vec3 velocity = vec3(v[i]) - (0.5 * kick * inverse_mass[i]) * vec3(f[i]);
         const vec3 spin = vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i]);
         damping += terms.damping_force[i].dot(velocity) + terms.damping_torque[i].dot(spin);

@@ -33,6 +33,7 @@ void cap_rolling_torque_at_chatter_mean(S& state, double tau, dissipative_contac
     auto inverse_inertia = state.inverse_inertias();
     const std::size_t n = terms.size();
     for (std::size_t i = 0; i < n; ++i) {
+        if (terms.acted[i] == 0) continue;  // no contact: no rolling torque to cap
         // The default runs this pass every step: compared squared, a particle under its cap costs no root or
         // division (|T| > |w| / (I^-1 tau) as |T|^2 (I^-1 tau)^2 > |w|^2; a fixed particle, I^-1 = 0, is never capped).
         const vec3 rolling = terms.rolling_torque[i];
