@@ -54,10 +54,16 @@ public:
     void step(S& state, ComputeForces&& compute_forces) {
         auto f = state.forces();
         const std::size_t n = std::ranges::size(f);
-        for (std::size_t i = 0; i < n; ++i) f[i].setZero();
+        // Translation and rotation in one pass each way (zeroing, then the kick and drift), so that a step reads
+        // and writes each particle's state once.
         if constexpr (RotationalState<S>) {
             auto t = state.torques();
-            for (std::size_t i = 0; i < n; ++i) t[i].setZero();
+            for (std::size_t i = 0; i < n; ++i) {
+                f[i].setZero();
+                t[i].setZero();
+            }
+        } else {
+            for (std::size_t i = 0; i < n; ++i) f[i].setZero();
         }
         compute_forces(state);
 
@@ -65,15 +71,20 @@ public:
         auto x = state.positions();
         auto v = state.velocities();
         auto inv_m = state.inverse_masses();
-        for (std::size_t i = 0; i < n; ++i) {
-            v[i] += (kick * inv_m[i]) * f[i];
-            x[i] += dt_ * v[i];
-        }
         if constexpr (RotationalState<S>) {
             auto w = state.angular_velocities();
             auto t = state.torques();
             auto inv_i = state.inverse_inertias();
-            for (std::size_t i = 0; i < n; ++i) w[i] += (kick * inv_i[i]) * t[i];
+            for (std::size_t i = 0; i < n; ++i) {
+                v[i] += (kick * inv_m[i]) * f[i];
+                x[i] += dt_ * v[i];
+                w[i] += (kick * inv_i[i]) * t[i];
+            }
+        } else {
+            for (std::size_t i = 0; i < n; ++i) {
+                v[i] += (kick * inv_m[i]) * f[i];
+                x[i] += dt_ * v[i];
+            }
         }
         time_ += dt_;
         previous_dt_ = dt_;
