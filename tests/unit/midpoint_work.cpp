@@ -150,8 +150,7 @@ TEST_CASE("midpoint losses skip the particles no contact acted on, and give the 
         state.torques()[i] = 1e-7 * g.in_unit_ball();
     }
     agglo::dissipative_contact_terms terms;
-    terms.reset(state.size());
-    for (int step = 0; step < 3; ++step) {
+    for (int step = 0; step < 3; ++step) {  // each step a different fifth, so that a reset must clear the last one's
         terms.reset(state.size());
         for (std::size_t i = static_cast<std::size_t>(step); i < state.size(); i += 5) {
             agglo::contact_result r;

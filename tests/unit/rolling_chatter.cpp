@@ -202,7 +202,7 @@ TEST_CASE("the default rolling law, capped at the step, stops a free spin exactl
                 const agglo::vec3 rolling = sphere.rolling_torque(st, dt);
                 st.torques()[0] = rolling;
                 terms.mark(0);
-            terms.rolling_torque[0] = rolling;
+                terms.rolling_torque[0] = rolling;
                 if (capped) agglo::cap_rolling_torque_at_chatter_mean(st, dt, terms);
             });
             spins.push_back(state.angular_velocities()[0].z());
