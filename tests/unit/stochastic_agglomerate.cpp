@@ -60,6 +60,26 @@ TEST_CASE("Figure 5: coordination numbers vary more in mixtures than in one-size
     CHECK(sd07 > sd1 + 1.0);
 }
 
+TEST_CASE("Figure 5 in full: starting the outer spheres at a nominal density of 0.6 gives SD about 2 and almost 4") {
+    // The paper's numbers themselves, which the default start (nominal density 1) misses in the middle (SD 2.6 at
+    // a = 0.7): at 0.6 seeds 1 to 3 gave 2.0, 3.7 and 2.3 (docs/benchmarks.md, "The packing's starting density").
+    // "About 2" is read as 2 +- 0.5, as above, and "almost 4" as [3.4, 4]; the seed-to-seed scatter of a three-seed
+    // mean is about 0.05.
+    auto mean_sd = [](double a) {
+        agglo::agglomerate_params p;
+        p.mixing_ratio = a;
+        p.packing.initial_nominal_density = 0.6;
+        double sum = 0;
+        for (std::uint64_t seed = 4; seed <= 6; ++seed) sum += agglo::generate_agglomerate(p, seed).statistics.coordination.sd();
+        return sum / 3;
+    };
+    const double sd0 = mean_sd(0.0), sd07 = mean_sd(0.7), sd1 = mean_sd(1.0);
+    CHECK(sd0 == Approx(2.0).margin(0.5));
+    CHECK(sd1 == Approx(2.0).margin(0.5));
+    CHECK(sd07 >= 3.4);
+    CHECK(sd07 <= 4.0);
+}
+
 TEST_CASE("invalid model parameters are named in the error") {
     auto fails_on = [](auto mutate, const char* name) {
         agglo::agglomerate_params p;
