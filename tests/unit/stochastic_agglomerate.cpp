@@ -43,17 +43,26 @@ TEST_CASE("same seed, same agglomerate, another seed, another one") {
     CHECK(a.spheres.centres[0] != c.spheres.centres[0]);
 }
 
+namespace {
+// The SD of the coordination numbers at mixing ratio a, averaged over seeds first to first + 2, with the outer
+// spheres of the packing starting at `nominal_density` (the default's unless given).
+double mean_coordination_sd(double a, std::uint64_t first,
+                            double nominal_density = agglo::force_biased_params{}.initial_nominal_density) {
+    agglo::agglomerate_params p;
+    p.mixing_ratio = a;
+    p.packing.initial_nominal_density = nominal_density;
+    double sum = 0;
+    for (std::uint64_t seed = first; seed < first + 3; ++seed)
+        sum += agglo::generate_agglomerate(p, seed).statistics.coordination.sd();
+    return sum / 3;
+}
+}  // namespace
+
 TEST_CASE("Figure 5: coordination numbers vary more in mixtures than in one-size agglomerates") {
     // The paper: SD about 2 near a = 0 and a = 1, almost 4 for a in [0.6, 0.8]. Averaged over three seeds the
     // realisation-to-realisation scatter of the SD (about 0.1) is far below the gap being tested.
-    auto mean_sd = [](double a) {
-        agglo::agglomerate_params p;
-        p.mixing_ratio = a;
-        double sum = 0;
-        for (std::uint64_t seed = 1; seed <= 3; ++seed) sum += agglo::generate_agglomerate(p, seed).statistics.coordination.sd();
-        return sum / 3;
-    };
-    const double sd0 = mean_sd(0.0), sd07 = mean_sd(0.7), sd1 = mean_sd(1.0);
+    const double sd0 = mean_coordination_sd(0.0, 1), sd07 = mean_coordination_sd(0.7, 1),
+                 sd1 = mean_coordination_sd(1.0, 1);
     CHECK(sd0 == Approx(2.0).margin(0.5));
     CHECK(sd1 == Approx(2.0).margin(0.5));
     CHECK(sd07 > sd0 + 1.0);
@@ -65,15 +74,8 @@ TEST_CASE("Figure 5 in full: starting the outer spheres at a nominal density of 
     // a = 0.7): at 0.6 seeds 1 to 3 gave 2.0, 3.7 and 2.3 (docs/benchmarks.md, "The packing's starting density").
     // "About 2" is read as 2 +- 0.5, as above, and "almost 4" as [3.4, 4]; the seed-to-seed scatter of a three-seed
     // mean is about 0.05.
-    auto mean_sd = [](double a) {
-        agglo::agglomerate_params p;
-        p.mixing_ratio = a;
-        p.packing.initial_nominal_density = 0.6;
-        double sum = 0;
-        for (std::uint64_t seed = 4; seed <= 6; ++seed) sum += agglo::generate_agglomerate(p, seed).statistics.coordination.sd();
-        return sum / 3;
-    };
-    const double sd0 = mean_sd(0.0), sd07 = mean_sd(0.7), sd1 = mean_sd(1.0);
+    const double sd0 = mean_coordination_sd(0.0, 4, 0.6), sd07 = mean_coordination_sd(0.7, 4, 0.6),
+                 sd1 = mean_coordination_sd(1.0, 4, 0.6);
     CHECK(sd0 == Approx(2.0).margin(0.5));
     CHECK(sd1 == Approx(2.0).margin(0.5));
     CHECK(sd07 >= 3.4);
