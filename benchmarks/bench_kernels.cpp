@@ -13,7 +13,10 @@
 //                      written by the pool's worker and then read and rewritten by the caller: what data that
 //                      crosses cores every step costs                                  ns per line
 //   line_same_core     the same with the caller writing it, for comparison             ns per line
-// The last three need two processors and are left out on one.
+//   arithmetic_1       16 independent multiply-add chains, one step of each, on the caller alone
+//   arithmetic_2       the same work on each of the pool's two threads at once: equal to arithmetic_1 when the
+//                      two processors are whole cores, twice it when they share one  ns per step of the 16
+// The last five need two processors and are left out on one.
 // Each is the median of the repeats, with the minimum beside it; DIR/bench_kernels.csv holds the same.
 //
 // usage: bench_kernels [--smoke] [--out DIR] [--repeats N]
@@ -168,6 +171,20 @@ int main(int argc, char** argv) {
                                           [&] { touch(1); }));
             results.push_back(time_kernel("line_same_core", static_cast<double>(lines), 10 * scale, repeats,
                                           [&] { touch(0); }));
+            constexpr std::size_t chain_steps = 100000;
+            double chain_sums[2] = {0.0, 0.0};
+            const auto chains = [&](std::size_t thread) {
+                double c[16];
+                for (int k = 0; k < 16; ++k) c[k] = 1.0 + k + chain_sums[thread];
+                for (std::size_t s = 0; s < chain_steps; ++s)
+                    for (double& x : c) x = x * 0.999999 + 1e-7;
+                for (const double x : c) chain_sums[thread] += x;
+            };
+            results.push_back(time_kernel("arithmetic_1", static_cast<double>(chain_steps), 10 * scale, repeats,
+                                          [&] { chains(0); }));
+            results.push_back(time_kernel("arithmetic_2", static_cast<double>(chain_steps), 10 * scale, repeats,
+                                          [&] { pool.for_each_index(2, chains); }));
+            sink = sink + static_cast<std::size_t>(chain_sums[0] + chain_sums[1] > 0.0);
         }
 
         fmt::print("bench_kernels: the default agglomerate ({} particles), median of {} repeats (minimum)\n",

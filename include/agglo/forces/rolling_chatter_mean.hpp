@@ -9,7 +9,8 @@
 // A wall s times faster turns the particles s times faster, so the cap at the run's own step resists s times more;
 // with tau = s x the paper's step (agglo-study --fast) the fast run feels the resistance the paper's settings give
 // (a viscous torque, which is what keeps the same value under the time scaling).
-// Cost: O(N) per step, after the contact forces of the step have been summed.
+// Cost: a byte per particle per step, and O(1) for each particle a contact acted on (dissipative_contact_terms
+// marks them), after the contact forces of the step have been summed.
 #pragma once
 
 #include <cmath>
