@@ -198,6 +198,12 @@ int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds,
                        b.fragments.largest_fragment_volume_fraction, b.fragments.second_fragment_volume_fraction);
         else
             fmt::print("no primary breakage up to {:.1f} % deformation\n", 100 * run.displacement() / run.initial_height());
+        if (run.collapse_seen())
+            fmt::print("the force collapsed at {:.3f} mm ({:.1f} % of the height): the wall went on at {} m/s\n",
+                       1e3 * run.collapse_displacement(), 100 * run.collapse_displacement() / run.initial_height(),
+                       params.collapse_wall_speed);
+        else if (params.collapse_wall_speed > 0)
+            fmt::print("the force did not collapse: the wall kept {} m/s\n", params.wall_speed);
         fmt::print("{} steps in {:.1f} s ({:.3e} particle-steps/s), energy balance error {:.2e}; wrote {}\n", run.steps(),
                    runtime, static_cast<double>(run.state().size()) * static_cast<double>(run.steps()) / runtime,
                    run.energy_balance_error(), o.out.string());

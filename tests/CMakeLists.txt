@@ -173,6 +173,10 @@ if(AGGLO_BUILD_EXAMPLES)
   agglo_example_test(compress-bad-dt agglo-compress ARGS --dt-fraction 0 EXPECT_FAIL
     ERROR_TEXT "--dt-fraction = 0 is invalid; valid range: (0, 1]")
   # The rolling cap and the chattering law exclude each other; the chatter and the 2020 switch belong to their laws.
+  agglo_example_test(compress-bad-collapse-wall-speed agglo-compress ARGS --collapse-wall-speed -1 EXPECT_FAIL
+    ERROR_TEXT "--collapse-wall-speed = -1 is invalid; valid range: [0, inf)")
+  agglo_example_test(study-bad-collapse-force-fraction agglo-study ARGS --collapse-force-fraction 1 EXPECT_FAIL
+    ERROR_TEXT "--collapse-force-fraction = 1 is invalid; valid range: (0, 1)")
   agglo_example_test(compress-chatter-and-cap agglo-compress ARGS --rolling-chatter --rolling-chatter-step 0.2 EXPECT_FAIL
     ERROR_TEXT "--rolling-chatter-step = 0.2 is invalid; valid range: 0 with --rolling-chatter")
   agglo_example_test(compress-chatter-without-constant agglo-compress ARGS --rolling none --rolling-chatter EXPECT_FAIL

@@ -36,6 +36,14 @@ inline void bind_compression_options(parser& cli, compression_params& c, compres
     cli.option("--output-interval", "S", "time between force samples, s", &c.output_interval);
     cli.flag("--stop-after-break", "stop --stop-margin after the primary breakage", &c.stop_after_break);
     cli.option("--stop-margin", "F", "extra displacement / initial height after the breakage", &c.stop_margin);
+    cli.option("--collapse-wall-speed", "V",
+               "speed of the upper wall once the force has collapsed (fallen below --collapse-force-fraction of "
+               "its largest sample, after a bond broke), m/s; 0: --wall-speed throughout. A fast wall to the "
+               "collapse and a slow one after it breaks the agglomerate where a slow wall throughout does "
+               "(docs/benchmarks.md, \"A wall that slows at the collapse\")",
+               &c.collapse_wall_speed);
+    cli.option("--collapse-force-fraction", "F", "the force's collapse for --collapse-wall-speed: a sample below this "
+               "share of the largest before, (0, 1)", &c.collapse_force_fraction);
     cli.option("--restitution", "E", "restitution coefficient of all contacts, (0, 1]", &c.particle_particle.restitution);
     cli.option("--friction", "MU", "sliding friction of all contacts", &c.particle_particle.friction);
     cli.option("--rolling-friction", "MU", "rolling friction of all contacts", &c.particle_particle.rolling_friction);
@@ -92,6 +100,8 @@ inline const flag_names& compression_flag_names() {
                                   {"dt_fraction", "--dt-fraction"},
                                   {"output_interval", "--output-interval"},
                                   {"stop_margin", "--stop-margin"},
+                                  {"collapse_wall_speed", "--collapse-wall-speed"},
+                                  {"collapse_force_fraction", "--collapse-force-fraction"},
                                   {"friction", "--friction"},
                                   {"rolling_friction", "--rolling-friction"},
                                   {"restitution", "--restitution"},

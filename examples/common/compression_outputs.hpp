@@ -60,6 +60,8 @@ void write_compression_results(const Run& run, const std::filesystem::path& dir,
         .add("contact_law", info.contact_law)
         .add("bonded_contacts", info.bonded_contacts)
         .add("wall_speed_m_per_s", run.params().wall_speed)
+        .add("collapse_wall_speed_m_per_s", run.params().collapse_wall_speed)
+        .add("collapse_displacement_m", run.collapse_seen() ? run.collapse_displacement() : std::nan(""))
         .add("dt_fraction", run.params().dt_fraction)
         .add("time_step_rule", name_of(run.params().time_step))
         .add("mean_dt_s", run.steps() > 0 ? run.time() / static_cast<double>(run.steps()) : run.dt())

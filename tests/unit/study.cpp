@@ -392,12 +392,15 @@ TEST_CASE("study: the --fast preset changes the wall speed, the step, the rollin
     CHECK(settings_manifest(fast) != settings_manifest(paper));  // no resume or merge across the two
 }
 
-TEST_CASE("study: the --faithful preset changes the wall speed, the step, the rolling cap, the sampling, the stop") {
+TEST_CASE("study: the --faithful preset changes the wall speeds, the step, the rolling cap, the sampling, the stop") {
     study_settings paper, faithful;
     faithful.compression.rolling_chatter_step = 3.0;  // a cap the user did not name is set back to the step's
     const auto changes = apply_faithful(faithful);
     CHECK(faithful.compression.wall_speed == faithful_wall_speed);
     CHECK(faithful.compression.wall_speed == Approx(10 * paper.compression.wall_speed).epsilon(1e-12));
+    CHECK(faithful.compression.collapse_wall_speed == Approx(2.5 * paper.compression.wall_speed).epsilon(1e-12));
+    CHECK(paper.compression.collapse_wall_speed == 0.0);
+    CHECK(faithful.compression.stop_margin == faithful_stop_margin);
     CHECK(faithful.compression.dt_fraction == faithful_dt_fraction);
     CHECK(faithful.compression.rolling_chatter_step == 0.0);
     CHECK(faithful.compression.output_interval == Approx(paper_output_interval(faithful_wall_speed)).epsilon(1e-12));
@@ -406,18 +409,23 @@ TEST_CASE("study: the --faithful preset changes the wall speed, the step, the ro
     CHECK(faithful.count == paper.count);
     CHECK(faithful.compression.binder.tensile_strength == paper.compression.binder.tensile_strength);
     CHECK_NOTHROW(faithful.validate());
-    REQUIRE(changes.size() == 5);
+    REQUIRE(changes.size() == 7);
     CHECK(changes[0].option == "--wall-speed");
-    CHECK(changes[1].option == "--dt-fraction");
-    CHECK(changes[2].option == "--rolling-chatter-step");
+    CHECK(changes[1].option == "--collapse-wall-speed");
+    CHECK(changes[2].option == "--dt-fraction");
+    CHECK(changes[3].option == "--rolling-chatter-step");
+    CHECK(changes[6].option == "--stop-margin");
     CHECK(settings_manifest(faithful) != settings_manifest(paper));
+    // The collapse's speed is in the manifest only where it is used, so that earlier studies' manifests still match.
+    CHECK(settings_manifest(faithful).find("collapse_wall_speed") != std::string::npos);
+    CHECK(settings_manifest(paper).find("collapse_wall_speed") == std::string::npos);
 
     study_settings named;  // an option the user named stays
     named.compression.dt_fraction = 0.1;
     const auto kept = apply_faithful(named, [](std::string_view option) { return option == "--dt-fraction"; });
     CHECK(named.compression.dt_fraction == 0.1);
-    CHECK(kept[1].given);
-    CHECK(kept[1].value == "0.3");
+    CHECK(kept[2].given);
+    CHECK(kept[2].value == "0.3");
 }
 
 TEST_CASE("study: a preset leaves the options a user named, and derives the rest from the final wall speed") {

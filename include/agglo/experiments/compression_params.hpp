@@ -39,6 +39,15 @@ struct compression_params {
     double output_interval = 0.4e-3;   // s between recorded samples of the force curve, > 0
     bool stop_after_break = false;     // stop stop_margin after the primary breakage instead of at max_deformation
     double stop_margin = 0.02;         // extra displacement / initial height after the breakage, >= 0
+    // The upper wall's speed once the force has collapsed, m/s, >= 0; 0 (the default): wall_speed throughout.
+    // Collapsed: a recorded force below collapse_force_fraction of the largest recorded before it, once a bond has
+    // broken (earlier dips are the first contacts settling). The load path up to the collapse hardly depends on the
+    // wall's speed, but the pieces of a collapsed agglomerate part within a time of their own, so a fast wall has
+    // compressed them further by then; a slow wall from the collapse on brings the breakage back to where a slow
+    // wall throughout has it (docs/benchmarks.md, "A wall that slows at the collapse"). The samples keep their
+    // spacing in displacement: the output interval scales with the speed.
+    double collapse_wall_speed = 0.0;
+    double collapse_force_fraction = 0.8;  // (0, 1)
     // Verlet skin / smallest particle radius, > 0. The results do not depend on it, bit for bit (the lists hold
     // every touching pair whatever the skin, in (i, j) order); 0.15 is the fastest of 0.07 to 0.4 measured, 8 %
     // faster than 0.4 (docs/benchmarks.md, "The Verlet skin").
@@ -71,6 +80,8 @@ struct compression_params {
         require_left_open("dt_fraction", dt_fraction, 0.0, 1.0);
         require_positive("output_interval", output_interval);
         require_non_negative("stop_margin", stop_margin);
+        require_non_negative("collapse_wall_speed", collapse_wall_speed);
+        require_open("collapse_force_fraction", collapse_force_fraction, 0.0, 1.0);
         require_positive("skin_fraction", skin_fraction);
         require_positive("thick_bond_radius", thick_bond_radius);
         criterion.validate();

@@ -3,7 +3,8 @@
 //
 // The scene (a bonded_dem, experiments/bonded_dem.hpp, which steps it): particles of one material (glass) joined by
 // solid bonds (bonded-particle model, binder material), a fixed lower wall touching the lowest particle and an upper
-// wall touching the highest one, moving down at constant speed; the contact law (a compile-time parameter, MUSEN's
+// wall touching the highest one, moving down at constant speed (or, when asked, at a second speed once the force
+// has collapsed: compression_params::collapse_wall_speed); the contact law (a compile-time parameter, MUSEN's
 // Hertz-Mindlin with constant rolling torque by default) acts between particles (beside an intact bond too, by
 // default: bonded_contact_model) and with the walls. Leapfrog
 // integration with dt = dt_fraction x the smallest Rayleigh time, or (time_step_rule::stiffness) dt_fraction x the
@@ -99,20 +100,29 @@ public:
         initial_height_ = extent_.z_hi - extent_.z_lo;
         mass_ = params_.particle.density * extent_.volume;
         if (params_.time_step == time_step_rule::stiffness) update_time_step();
-        // Refused at once rather than run for ever: the steps to max_deformation at the first step's length.
-        const double steps_needed = params_.max_deformation * initial_height_ / (wall_speed() * dt());
+        // Refused at once rather than run for ever: the steps to max_deformation at the first step's length and the
+        // slower of the wall's speeds; the slower speed is named if the step alone would do.
+        const bool slow_after_collapse =
+            params_.collapse_wall_speed > 0.0 && params_.collapse_wall_speed < params_.wall_speed;
+        const double slowest = slow_after_collapse ? params_.collapse_wall_speed : params_.wall_speed;
+        const double steps_needed = params_.max_deformation * initial_height_ / (slowest * dt());
         if (!(steps_needed <= max_steps)) {
             const auto two_digits = [](double v) {
                 char buffer[32];
                 return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, v, std::chars_format::general, 2).ptr);
             };
+            const std::string too_many = ", which needs about " + two_digits(steps_needed) +
+                                         " steps to max_deformation, more than the " + two_digits(max_steps) +
+                                         " a run may take";
+            if (slow_after_collapse && params_.max_deformation * initial_height_ / (params_.wall_speed * dt()) <= max_steps)
+                throw invalid_parameter("collapse_wall_speed", detail::format_number(params_.collapse_wall_speed) +
+                                                               " m/s at a step of " + two_digits(dt()) + " s" + too_many);
             throw invalid_parameter("dt_fraction", detail::format_number(params_.dt_fraction) + " gives a step of " +
-                                                       two_digits(dt()) + " s, which needs about " +
-                                                       two_digits(steps_needed) + " steps to max_deformation, more " +
-                                                       "than the " + two_digits(max_steps) + " a run may take");
+                                                       two_digits(dt()) + " s" + too_many);
         }
         samples_.push_back(compression_sample{});
-        next_output_ = params_.output_interval;
+        output_interval_ = params_.output_interval;
+        next_output_ = output_interval_;
     }
 
     // One DEM step (bonded_dem::step), with breakage detection and recording.
@@ -124,11 +134,12 @@ public:
             update_time_step();
         (void)scene_.step();
         monitor_.after_step(scene_.state(), scene_.bonds(), upper_force(),
-                            {time_before, wall_speed() * time_before, work_before}, scene_.steps());
+                            {time_before, displacement_at(time_before), work_before}, scene_.steps());
         if (scene_.steps() % guard_interval == 0) check_stability();
         if (scene_.time() + 0.5 * dt() >= next_output_) {
             record_sample();
-            next_output_ += params_.output_interval;
+            if (params_.collapse_wall_speed > 0.0 && !collapse_.seen) watch_for_collapse();
+            next_output_ += output_interval_;
         }
     }
 
@@ -166,9 +177,12 @@ public:
         return std::min(1.0, displacement() / (target * initial_height_));
     }
 
-    [[nodiscard]] double displacement() const noexcept { return wall_speed() * scene_.time(); }
-    // The upper wall's speed, m/s, read from the wall itself (the one place it is held once the run is built).
+    [[nodiscard]] double displacement() const noexcept { return displacement_at(scene_.time()); }
+    // The upper wall's speed now, m/s, read from the wall itself (the one place it is held once the run is built).
     [[nodiscard]] double wall_speed() const noexcept { return -scene_.walls()[1].velocity().z(); }
+    // Whether the wall has slowed to collapse_wall_speed, and at which displacement (m).
+    [[nodiscard]] bool collapse_seen() const noexcept { return collapse_.seen; }
+    [[nodiscard]] double collapse_displacement() const noexcept { return collapse_.displacement; }
     [[nodiscard]] double upper_force() const noexcept {
         return -scene_.walls()[1].force().dot(scene_.walls()[1].normal());
     }
@@ -238,15 +252,36 @@ public:
     }
 
 private:
-    // "aglocpr8": the version changes with the default law or the layout, so that a checkpoint is never continued
+    // "aglocpr9": the version changes with the default law or the layout, so that a checkpoint is never continued
     // under another law or read with another layout (docs/design.md, "Runs that are interrupted").
-    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707238ULL ^ sizeof(history);
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707239ULL ^ sizeof(history);
 
     // The scene (its state and energy account, bonded_dem::archive), then the breakage monitor and the record.
     template <class Archive>
     static void archive_state(Archive& a, uniaxial_compression& run) {
         run.scene_.archive(a);
-        a(run.monitor_, run.next_output_, run.samples_);
+        a(run.monitor_, run.next_output_, run.output_interval_, run.samples_, run.collapse_.seen,
+          run.collapse_.largest_force, run.collapse_.time, run.collapse_.displacement);
+    }
+
+    // The upper wall's displacement at time t (s) of this run, m: the speed times the time, and after the collapse
+    // the displacement there plus the new speed times the time since; before it the same bits as before.
+    [[nodiscard]] double displacement_at(double t) const noexcept {
+        return collapse_.seen ? collapse_.displacement + wall_speed() * (t - collapse_.time) : wall_speed() * t;
+    }
+
+    // After each recorded sample, until the collapse: the upper wall slows (or speeds up) to collapse_wall_speed
+    // once the force falls below collapse_force_fraction of the largest sample before, once a bond has broken.
+    void watch_for_collapse() {
+        const double force = samples_.back().force;
+        if (broken_bonds() > 0 && force < params_.collapse_force_fraction * collapse_.largest_force) {
+            collapse_.displacement = displacement();
+            collapse_.time = scene_.time();
+            collapse_.seen = true;
+            output_interval_ *= wall_speed() / params_.collapse_wall_speed;
+            scene_.walls()[1].set_velocity(vec3(0, 0, -params_.collapse_wall_speed));
+        }
+        collapse_.largest_force = std::max(collapse_.largest_force, force);
     }
 
     void record_sample() {
@@ -353,8 +388,14 @@ private:
     breakage_monitor monitor_;
     global_stiffness stiffness_;  // workspace of time_step_rule::stiffness
     double mass_ = 0.0, initial_height_ = 0.0;
-    double next_output_ = 0.0;
+    double next_output_ = 0.0, output_interval_ = 0.0;  // s
     std::vector<compression_sample> samples_;
+    struct collapse_watch {
+        bool seen = false;
+        double largest_force = 0.0;  // N, of the samples before
+        double time = 0.0;           // s, when the wall changed its speed
+        double displacement = 0.0;   // m, there
+    } collapse_;
 };
 
 }  // namespace agglo

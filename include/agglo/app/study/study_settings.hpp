@@ -107,6 +107,9 @@ struct study_settings {
         .add("compressive_break", c.binder.compressive_break)
         .add("bonded_contacts", c.bonded_contacts == bonded_contact_model::parallel ? "parallel" : "excluded")
         .add("rolling", std::string(rolling_model_name(s.rolling)));
+    // Only where used, so that the manifests of studies made before the option existed stay the same.
+    if (c.collapse_wall_speed > 0.0)
+        j.add("collapse_wall_speed_m_per_s", c.collapse_wall_speed).add("collapse_force_fraction", c.collapse_force_fraction);
     return j.str() + "\n";
 }
 
@@ -221,15 +224,23 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
     return c;
 }
 
-// The paper's study at 30 times fewer steps, measured against the paper's settings on the same agglomerates: the
-// wall 10 times faster (0.2 m/s), the step 3 times longer (0.3 T_R), the rolling cap at the step as at the paper's
-// settings, each run stopped shortly after its primary breakage. Why these: the breakage lags the wall, so a faster
-// wall breaks later in proportion to its speed (on 25 pairs, deformation at breakage +2 % at 0.2 m/s, +4 to +7 %
-// at 0.5 m/s, +8 to +11 % at --fast's 1 m/s), while the step hardly matters at 0.2 m/s (0.3 against 0.1 T_R: a
-// median +0.5 % on 23 pairs), nor does the cap's scaling help (at 0.2 m/s a cap scaled with the wall broke 4.5 %
-// later, the cap at the step 2 %). docs/benchmarks.md, "A preset within the pairs' error", has the figures.
-inline constexpr double faithful_wall_speed = 0.2;   // m/s
-inline constexpr double faithful_dt_fraction = 0.3;  // of the smallest Rayleigh time
+// The paper's study at about 25 times fewer steps, measured against the paper's settings on the same agglomerates:
+// the wall 10 times faster (0.2 m/s) up to the force's collapse and 2.5 times faster (0.05 m/s) after it, the step
+// 3 times longer (0.3 T_R), the rolling cap at the step as at the paper's settings, each run stopped shortly after
+// its primary breakage. Why these: up to the collapse the load path hardly depends on the wall (force at 10 to 20 %
+// deformation within 0.5 % at 0.2 m/s), but the pieces of a collapsed agglomerate part within a time of their own,
+// so at 0.2 m/s throughout the breakage came 5 to 6 % later (41 pairs, sign test p = 0.002); slowed at the
+// collapse, it comes a median 1.3 to 1.7 % later (p = 0.21) for 1.22 times the particle-steps, and slowed to the
+// paper's 0.02 m/s, 0.1 to 0.6 % (p = 0.76) for 1.86 times. The step hardly matters at 0.2 m/s (0.3 against
+// 0.1 T_R: a median +0.5 % on 23 pairs), nor does the cap's scaling help (at 0.2 m/s a cap scaled with the wall
+// broke 4.5 % later, the cap at the step 2 %). docs/benchmarks.md, "A wall that slows at the collapse", has the
+// figures.
+inline constexpr double faithful_wall_speed = 0.2;            // m/s
+inline constexpr double faithful_collapse_wall_speed = 0.05;  // m/s
+inline constexpr double faithful_dt_fraction = 0.3;           // of the smallest Rayleigh time
+// Of the initial height past the breakage: enough curve for the collapse's averaging window (0.5 %, agglo-study
+// --compare), where the default 2 % would spend 40 % of a run's steps at the slow wall after the breakage.
+inline constexpr double faithful_stop_margin = 0.005;
 
 [[nodiscard]] inline std::vector<preset_change> apply_faithful(study_settings& s, const option_given& given = {}) {
     std::vector<preset_change> c;
@@ -237,8 +248,13 @@ inline constexpr double faithful_dt_fraction = 0.3;  // of the smallest Rayleigh
     const compression_params paper;
     detail::preset_one(c, given, "--wall-speed", comp.wall_speed, faithful_wall_speed,
                        fmt::format("{}", faithful_wall_speed),
-                       fmt::format("{0:.3g}x the paper's 0.02 m/s: {0:.3g}x fewer steps",
+                       fmt::format("{0:.3g}x the paper's 0.02 m/s up to the force's collapse: {0:.3g}x fewer steps",
                                    faithful_wall_speed / paper.wall_speed));
+    detail::preset_one(c, given, "--collapse-wall-speed", comp.collapse_wall_speed, faithful_collapse_wall_speed,
+                       fmt::format("{}", faithful_collapse_wall_speed),
+                       fmt::format("{:.3g}x the paper's wall after the collapse, so that the pieces part about where "
+                                   "they part at the paper's wall",
+                                   faithful_collapse_wall_speed / paper.wall_speed));
     detail::preset_one(c, given, "--dt-fraction", comp.dt_fraction, faithful_dt_fraction,
                        fmt::format("{:.3g}", faithful_dt_fraction),
                        fmt::format("{0:.3g}x the paper's step: {0:.3g}x fewer steps",
@@ -246,6 +262,9 @@ inline constexpr double faithful_dt_fraction = 0.3;  // of the smallest Rayleigh
     detail::preset_one(c, given, "--rolling-chatter-step", comp.rolling_chatter_step, 0.0, "0",
                        "the rolling cap at the step, as at the paper's settings");
     detail::preset_sampling_and_stop(c, given, comp);
+    detail::preset_one(c, given, "--stop-margin", comp.stop_margin, faithful_stop_margin,
+                       fmt::format("{}", faithful_stop_margin),
+                       "past the breakage, enough curve to date the collapse, no slow steps beyond");
     return c;
 }
 
