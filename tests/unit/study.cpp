@@ -95,6 +95,28 @@ void require_same_results(const collected_study& a, const collected_study& b) {
 
 }  // namespace
 
+TEST_CASE("study: the progress counts every busy worker as running, also as one of them finishes") {
+    // The progress is reported when a worker finishes an agglomerate; while two or more are left unfinished, both
+    // workers have one (the queue is not empty, or both hold one), so every report must say 2.
+    run_options o;
+    o.out = fresh_folder("progress");
+    o.workers = 2;
+    o.progress_interval_s = 1e-3;
+    std::vector<study_progress> reports;
+    o.on_progress = [&](const study_progress& p) { reports.push_back(p); };
+    (void)run_study(tiny_settings(), o);
+    std::size_t deciding = 0;
+    for (const auto& p : reports) {
+        REQUIRE(p.running <= 2);
+        if (p.finished >= 1 && p.finished + 2 <= p.shard_total) {
+            ++deciding;
+            INFO("finished " << p.finished << " of " << p.shard_total);
+            CHECK(p.running == 2);
+        }
+    }
+    CHECK(deciding >= 1);
+}
+
 TEST_CASE("study: each agglomerate's seed and mixing ratio depend on the master seed and its index alone") {
     std::set<std::uint64_t> seeds;
     double sum = 0.0;

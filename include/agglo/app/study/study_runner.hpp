@@ -186,7 +186,9 @@ inline void claim_folder(const std::filesystem::path& out, const study_settings&
                 } else {
                     outcome = study_agglomerate(sample, settings, hooks);
                 }
-                running_fraction[slot] = -1.0;
+                // Busy at nothing yet, not idle: the progress is reported as a worker finishes, and idle then it
+                // would show one worker fewer running than there are.
+                running_fraction[slot] = 0.0;
                 if (!outcome) break;  // stopped; the checkpoint is on disk
                 save_result(options.out, outcome->record, outcome->curve);
                 std::filesystem::remove(checkpoint_path);
