@@ -45,7 +45,8 @@ struct compression_params {
     // wall's speed, but the pieces of a collapsed agglomerate part within a time of their own, so a fast wall has
     // compressed them further by then; a slow wall from the collapse on brings the breakage back to where a slow
     // wall throughout has it (docs/benchmarks.md, "A wall that slows at the collapse"). The samples keep their
-    // spacing in displacement: the output interval scales with the speed.
+    // spacing in displacement: the output interval scales with the speed; the step and the rolling cap's time
+    // (rolling_chatter_step) stay as they are.
     double collapse_wall_speed = 0.0;
     double collapse_force_fraction = 0.8;  // (0, 1)
     // Verlet skin / smallest particle radius, > 0. The results do not depend on it, bit for bit (the lists hold
