@@ -80,7 +80,7 @@ void bind_options(agglo::cli::parser& cli, agglo::study::study_settings& s, prog
              "each run stopped after its breakage (prints what it changes; explicit options win)",
              &o.fast);
     cli.flag("--faithful",
-             "the paper's study at 25x fewer steps, within the error of 41 agglomerates paired with the paper's "
+             "the paper's study at 24x fewer steps, within the error of 41 agglomerates paired with the paper's "
              "settings: wall 10x faster (0.2 m/s) to the force's collapse and 2.5x faster (0.05 m/s) after it, step "
              "3x longer, the rolling cap at the step, each run stopped 0.5 % after its breakage "
              "(docs/benchmarks.md; prints what it changes; explicit options win)",

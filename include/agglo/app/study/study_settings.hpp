@@ -224,7 +224,7 @@ inline constexpr double fast_dt_fraction = 0.3;  // of the smallest Rayleigh tim
     return c;
 }
 
-// The paper's study at about 25 times fewer steps, measured against the paper's settings on the same agglomerates:
+// The paper's study at about 24 times fewer steps, measured against the paper's settings on the same agglomerates:
 // the wall 10 times faster (0.2 m/s) up to the force's collapse and 2.5 times faster (0.05 m/s) after it, the step
 // 3 times longer (0.3 T_R), the rolling cap at the step as at the paper's settings, each run stopped shortly after
 // its primary breakage. Why these: up to the collapse the load path hardly depends on the wall (force at 10 to 20 %
