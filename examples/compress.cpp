@@ -161,9 +161,11 @@ int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds,
     const bool tty = ::isatty(2);
     auto last_print = start;
     if (!o.quiet)
-        fmt::print("{} particles, {} bonds, dt = {:.4e} s, initial height {:.4f} mm, wall at {} m/s\n",
-                   run.state().size(), run.initial_bonds(), run.dt(), 1e3 * run.initial_height(),
-                   params.wall_speed);
+        fmt::print("{} particles, {} bonds, dt = {:.4e} s, initial height {:.4f} mm, wall at {} m/s{}\n",
+                   run.state().size(), run.initial_bonds(), run.dt(), 1e3 * run.initial_height(), params.wall_speed,
+                   params.collapse_wall_speed > 0
+                       ? fmt::format(", at {} m/s once the force has collapsed", params.collapse_wall_speed)
+                       : std::string());
     run.run([&](const auto& r) {
         snapshot_if_due();
         const auto now = std::chrono::steady_clock::now();
