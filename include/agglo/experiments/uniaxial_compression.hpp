@@ -121,8 +121,7 @@ public:
                                                        two_digits(dt()) + " s" + too_many);
         }
         samples_.push_back(compression_sample{});
-        output_interval_ = params_.output_interval;
-        next_output_ = output_interval_;
+        next_output_ = output_interval();
     }
 
     // One DEM step (bonded_dem::step), with breakage detection and recording.
@@ -139,7 +138,7 @@ public:
         if (scene_.time() + 0.5 * dt() >= next_output_) {
             record_sample();
             if (params_.collapse_wall_speed > 0.0 && !collapse_.seen) watch_for_collapse();
-            next_output_ += output_interval_;
+            next_output_ += output_interval();
         }
     }
 
@@ -182,7 +181,7 @@ public:
     [[nodiscard]] double wall_speed() const noexcept { return -scene_.walls()[1].velocity().z(); }
     // Whether the wall has slowed to collapse_wall_speed, and at which displacement (m).
     [[nodiscard]] bool collapse_seen() const noexcept { return collapse_.seen; }
-    [[nodiscard]] double collapse_displacement() const noexcept { return collapse_.displacement; }
+    [[nodiscard]] double collapse_displacement() const noexcept { return params_.wall_speed * collapse_.time; }
     [[nodiscard]] double upper_force() const noexcept {
         return -scene_.walls()[1].force().dot(scene_.walls()[1].normal());
     }
@@ -252,22 +251,28 @@ public:
     }
 
 private:
-    // "aglocpr9": the version changes with the default law or the layout, so that a checkpoint is never continued
+    // "aglocpra": the version changes with the default law or the layout, so that a checkpoint is never continued
     // under another law or read with another layout (docs/design.md, "Runs that are interrupted").
-    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707239ULL ^ sizeof(history);
+    static constexpr std::uint64_t checkpoint_magic = 0x61676c6f63707261ULL ^ sizeof(history);
 
     // The scene (its state and energy account, bonded_dem::archive), then the breakage monitor and the record.
     template <class Archive>
     static void archive_state(Archive& a, uniaxial_compression& run) {
         run.scene_.archive(a);
-        a(run.monitor_, run.next_output_, run.output_interval_, run.samples_, run.collapse_.seen,
-          run.collapse_.largest_force, run.collapse_.time, run.collapse_.displacement);
+        a(run.monitor_, run.next_output_, run.samples_, run.collapse_.seen, run.collapse_.largest_force,
+          run.collapse_.time);
     }
 
     // The upper wall's displacement at time t (s) of this run, m: the speed times the time, and after the collapse
     // the displacement there plus the new speed times the time since; before it the same bits as before.
     [[nodiscard]] double displacement_at(double t) const noexcept {
-        return collapse_.seen ? collapse_.displacement + wall_speed() * (t - collapse_.time) : wall_speed() * t;
+        return collapse_.seen ? collapse_displacement() + wall_speed() * (t - collapse_.time) : wall_speed() * t;
+    }
+    // Between recorded samples, s: after the collapse scaled with the speed, so that the samples keep their spacing
+    // in displacement.
+    [[nodiscard]] double output_interval() const noexcept {
+        return collapse_.seen ? params_.output_interval * (params_.wall_speed / params_.collapse_wall_speed)
+                              : params_.output_interval;
     }
 
     // After each recorded sample, until the collapse: the upper wall slows (or speeds up) to collapse_wall_speed
@@ -275,10 +280,8 @@ private:
     void watch_for_collapse() {
         const double force = samples_.back().force;
         if (broken_bonds() > 0 && force < params_.collapse_force_fraction * collapse_.largest_force) {
-            collapse_.displacement = displacement();
             collapse_.time = scene_.time();
             collapse_.seen = true;
-            output_interval_ *= wall_speed() / params_.collapse_wall_speed;
             scene_.walls()[1].set_velocity(vec3(0, 0, -params_.collapse_wall_speed));
         }
         collapse_.largest_force = std::max(collapse_.largest_force, force);
@@ -388,13 +391,12 @@ private:
     breakage_monitor monitor_;
     global_stiffness stiffness_;  // workspace of time_step_rule::stiffness
     double mass_ = 0.0, initial_height_ = 0.0;
-    double next_output_ = 0.0, output_interval_ = 0.0;  // s
+    double next_output_ = 0.0;  // s
     std::vector<compression_sample> samples_;
     struct collapse_watch {
         bool seen = false;
         double largest_force = 0.0;  // N, of the samples before
         double time = 0.0;           // s, when the wall changed its speed
-        double displacement = 0.0;   // m, there
     } collapse_;
 };
 
