@@ -126,3 +126,54 @@ TEST_CASE("pair_list: excluded contacts flag every listed excluded pair (brute f
     CHECK_THROWS_AS(agglo::pair_list<>(0.0), agglo::invalid_parameter);
     CHECK_THROWS_AS(pairs.exclude(1, 1), agglo::invalid_parameter);
 }
+
+TEST_CASE("pair_list: debris flying into a cluster widens its allowance, rebuilds less and never misses a contact") {
+    // A slowly shaken cluster and two spheres that fly at 30 m/s from 5 mm away into it and through it. The
+    // uniform rule (rebuild when anything moved skin/2) is followed by a shadow reference in the test; the list
+    // must miss no contact at any step (brute force) and rebuild at most a quarter as often as that rule (40 of 267
+    // when written).
+    agglo::rng g(77);
+    const std::size_t cluster = 300, n = cluster + 2;
+    std::vector<agglo::vec3> x(n), v(n);
+    std::vector<double> r(n);
+    for (std::size_t i = 0; i < cluster; ++i) {
+        x[i] = agglo::vec3(g.uniform(-1e-3, 1e-3), g.uniform(-1e-3, 1e-3), g.uniform(-1e-3, 1e-3));
+        r[i] = g.uniform(1e-4, 3e-4);
+        v[i] = 0.01 * g.in_unit_ball();
+    }
+    for (std::size_t i = cluster; i < n; ++i) {
+        x[i] = agglo::vec3(6e-3, (i == cluster ? 1.0 : -1.0) * 8e-4, 1e-4);  // 1.4 mm apart
+        r[i] = 1e-4;
+        v[i] = agglo::vec3(-30.0, 0.0, 0.0);
+    }
+    const double dt = 1e-7, skin = 5e-5;  // 3e-6 m per step: the uniform rule rebuilds every 9 steps
+    agglo::pair_list<> pairs(skin);
+    std::vector<agglo::vec3> shadow_reference;
+    std::size_t uniform_rebuilds = 0, checked_debris_contacts = 0;
+    const int steps = 2400;  // through the cluster from x = 1 mm to -1 mm after step 1667
+    for (int step = 0; step < steps; ++step) {
+        pairs.update(x, r);
+        bool uniform_due = shadow_reference.empty();
+        for (std::size_t i = 0; i < shadow_reference.size() && !uniform_due; ++i)
+            uniform_due = (x[i] - shadow_reference[i]).norm() > 0.5 * skin;
+        if (uniform_due) {
+            shadow_reference = x;
+            ++uniform_rebuilds;
+        }
+        std::set<std::uint64_t> listed;
+        for (std::size_t k = 0; k < pairs.size(); ++k) listed.insert(key(pairs[k].i, pairs[k].j));
+        for (std::uint32_t i = 0; i < n; ++i)
+            for (std::uint32_t j = i + 1; j < n; ++j)
+                if ((x[i] - x[j]).norm() < r[i] + r[j]) {
+                    REQUIRE(listed.count(key(i, j)) == 1);
+                    if (j >= cluster) ++checked_debris_contacts;
+                }
+        if (step == 100)  // 0.3 mm flown: half the 1.4 mm to the other one, not skin/2
+            for (std::size_t i = cluster; i < n; ++i) CHECK(pairs.allowance(i) > 10.0 * skin);
+        for (std::size_t i = 0; i < n; ++i) x[i] += dt * v[i];
+    }
+    INFO("rebuilds " << pairs.rebuilds() << ", the uniform rule's " << uniform_rebuilds);
+    CHECK(checked_debris_contacts > 50);
+    CHECK(uniform_rebuilds > 250);
+    CHECK(4 * pairs.rebuilds() < uniform_rebuilds);
+}

@@ -1,8 +1,14 @@
 // Verlet pair list with a skin (Verlet 1967; Allen & Tildesley, "Computer simulation of liquids", section 5.3):
 // the candidate pairs i < j with |x_i - x_j| < r_i + r_j + skin, found through a uniform cell list and kept until
-// some particle has moved more than skin/2 since the build. Two particles that were farther apart than
-// r_i + r_j + skin cannot then have come into contact, so no contact is ever missed, and the list is rebuilt only
-// every skin / (2 v_max dt) steps.
+// some particle has moved more than its allowance since the build. The allowance is skin/2, except for the few
+// fastest particles of the last interval (debris flying off a broken agglomerate): such a particle i gets a skin
+// of its own, s_i = its gap to its widened_neighbours-th nearest particle, the pairs within s_i of it join the
+// list, and its allowance is s_i/2. Every pair left out of the list then has a gap of at least both particles'
+// skins, so the two allowances add up to no more than it: no two particles that were farther apart than
+// r_i + r_j + skin can have come into contact, no contact is ever missed, and a lone fast particle (or a small
+// bonded piece of debris, whose own bonds leave gaps wider than the skin) no longer forces a rebuild every
+// skin / (2 v dt) steps. After the default agglomerate's breakage at the paper's settings, a particle at 29 m/s
+// did so every 24 steps (docs/benchmarks.md, "Debris that no longer rebuilds the pair list").
 //
 // Pairs are stored contiguously in ascending (i, j) order, so the list is deterministic and the per-contact history
 // (tangential spring, rolling spring, ...) survives a rebuild by a sorted merge of old and new lists keyed by the
@@ -14,7 +20,8 @@
 // accept i and j in either order.
 //
 // Cost: update() O(N) per step (the displacement check); a rebuild O(N + P) besides the cell sweep (counting sort by
-// i, insertion sort of each short row, linear merges); exclude/include O(log P) (amortised O(log E) for the set), and
+// i, insertion sort of each short row, linear merges), plus O(N) for each of the at most max_widened particles
+// whose allowance it widens; exclude/include O(log P) (amortised O(log E) for the set), and
 // O(P) once at the next force evaluation after any of them, to list the non-excluded pairs for the force driver.
 // Particle indices and radii must stay fixed between builds: call rebuild() after changing either.
 #pragma once
@@ -27,6 +34,7 @@
 #include <ranges>
 #include <span>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "agglo/core/error.hpp"
@@ -83,14 +91,18 @@ public:
     // skin: extra reach beyond touching, m, > 0. Larger skins rebuild less often but hold more candidate pairs.
     explicit pair_list(double skin) : skin_(skin) { require_positive("skin", skin); }
 
-    // Rebuilds when needed (first call, a changed particle count, or some particle displaced by more than
-    // skin/2 since the last build). Positions: random-access range of vec3 (m); radii: of double (m).
+    // The most particles a rebuild widens the allowance of (each costs a pass over all particles), and how many
+    // of its nearest particles each then lists besides those within the skin.
+    static constexpr std::size_t max_widened = 16;
+    static constexpr std::size_t widened_neighbours = 8;
+
+    // Rebuilds when needed (first call, a changed particle count, or some particle displaced by more than its
+    // allowance since the last build). Positions: random-access range of vec3 (m); radii: of double (m).
     // Returns true when it rebuilt.
     template <class Positions, class Radii>
     bool update(const Positions& positions, const Radii& radii) {
         const std::size_t n = std::ranges::size(positions);
-        if (built_ && n == reference_.size() && !detail::moved_more_than(positions, reference_, 0.5 * skin_))
-            return false;
+        if (built_ && n == reference_.size() && !moved_beyond_allowance(positions)) return false;
         rebuild(positions, radii);
         return true;
     }
@@ -104,6 +116,7 @@ public:
                                     "one radius per position (" + detail::format_number(static_cast<double>(n)) + ")");
         if (n > std::numeric_limits<std::uint32_t>::max())
             throw invalid_parameter("particle count", static_cast<double>(n), "[0, 2^32)");
+        choose_widened(positions, n);
         reference_.resize(n);
         double max_radius = 0.0;
         for (std::size_t i = 0; i < n; ++i) {
@@ -113,6 +126,7 @@ public:
             max_radius = std::max(max_radius, r);
         }
         collect_candidates(radii, max_radius);
+        widen_allowances(radii);
         sort_candidates(n);
         carry_over_history();
         apply_exclusions();
@@ -198,6 +212,8 @@ public:
 
     [[nodiscard]] double skin() const noexcept { return skin_; }
     [[nodiscard]] std::uint64_t rebuilds() const noexcept { return rebuilds_; }
+    // How far particle i may move from where the last build saw it before the list must be rebuilt, m.
+    [[nodiscard]] double allowance(std::size_t i) const noexcept { return std::sqrt(allowance2_[i]); }
 
 private:
     friend struct detail::pair_list_access<History>;
@@ -230,6 +246,76 @@ private:
         });
     }
 
+    // Only the rare particle past skin/2 reads its own allowance, so the common check stays one comparison.
+    template <class Positions>
+    [[nodiscard]] bool moved_beyond_allowance(const Positions& positions) const {
+        const double half = 0.5 * skin_;
+        const double common2 = half * half;
+        const std::size_t n = reference_.size();
+        for (std::size_t i = 0; i < n; ++i) {
+            const vec3& p = positions[i];
+            const double moved2 = (p - reference_[i]).squaredNorm();
+            if (moved2 > common2 && moved2 > allowance2_[i]) return true;
+        }
+        return false;
+    }
+
+    // The particles whose allowance this build widens: of those that moved more than skin/4 since the last build
+    // (at least half the pace of one that used up skin/2), the max_widened that moved furthest, ties by index.
+    template <class Positions>
+    void choose_widened(const Positions& positions, std::size_t n) {
+        widened_.clear();
+        if (!built_ || n != reference_.size()) return;
+        const double quarter = 0.25 * skin_;
+        fast_.clear();
+        for (std::size_t i = 0; i < n; ++i) {
+            const vec3& p = positions[i];
+            const double moved2 = (p - reference_[i]).squaredNorm();
+            if (moved2 > quarter * quarter) fast_.emplace_back(moved2, static_cast<std::uint32_t>(i));
+        }
+        const std::size_t kept = std::min(max_widened, fast_.size());
+        std::partial_sort(fast_.begin(), fast_.begin() + static_cast<std::ptrdiff_t>(kept), fast_.end(),
+                          [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+        for (std::size_t k = 0; k < kept; ++k) widened_.push_back(fast_[k].second);
+    }
+
+    // A widened particle's own skin s_i is its gap |x_i - x_j| - r_i - r_j to its widened_neighbours-th nearest
+    // particle (infinite with fewer others); the pairs closer than that which the skin left out become candidates
+    // (a pair two widened particles both add is listed once, sort_candidates), and a_i = max(skin, s_i) / 2.
+    // s_i is shortened by a relative 1e-12, far above the rounding of the square root, so that the bound holds in
+    // floating point.
+    template <class Radii>
+    void widen_allowances(const Radii& radii) {
+        const std::size_t n = reference_.size();
+        const double half = 0.5 * skin_;
+        allowance2_.assign(n, half * half);
+        widened_pairs_ = false;
+        for (const std::uint32_t a : widened_) {
+            const double ra = radii[a];
+            gaps_.clear();
+            for (std::size_t b = 0; b < n; ++b)
+                if (b != a)
+                    gaps_.push_back((reference_[a] - reference_[b]).norm() - ra - static_cast<double>(radii[b]));
+            double own = std::numeric_limits<double>::infinity();
+            if (gaps_.size() > widened_neighbours) {
+                std::nth_element(gaps_.begin(), gaps_.begin() + static_cast<std::ptrdiff_t>(widened_neighbours), gaps_.end());
+                own = gaps_[widened_neighbours] * (1.0 - 1e-12);
+            }
+            for (std::size_t b = 0; b < n; ++b) {
+                if (b == a) continue;
+                const double rb = radii[b];
+                const double reach = ra + rb + skin_;
+                const double distance2 = (reference_[a] - reference_[b]).squaredNorm();
+                if (distance2 < reach * reach || !(std::sqrt(distance2) - ra - rb < own)) continue;
+                const auto other = static_cast<std::uint32_t>(b);
+                candidates_.push_back(a < other ? index_pair{a, other} : index_pair{other, a});
+                widened_pairs_ = true;
+            }
+            const double widened = 0.5 * std::max(skin_, own);
+            allowance2_[a] = widened * widened;
+        }
+    }
+
     // Counting sort by i, then insertion sort of each row by j: O(P) for the short rows of a contact network.
     void sort_candidates(std::size_t n) {
         row_start_.assign(n + 1, 0);
@@ -250,6 +336,11 @@ private:
                 fresh_[c] = x;
             }
         }
+        if (!widened_pairs_) return;
+        const auto last = std::unique(fresh_.begin(), fresh_.end(), [](const index_pair& p, const index_pair& q) {
+            return p.i == q.i && p.j == q.j;
+        });
+        fresh_.erase(last, fresh_.end());
     }
 
     // Sorted merge of the previous list into the new one: history follows its pair.
@@ -294,6 +385,11 @@ private:
     bool built_ = false;
     std::uint64_t rebuilds_ = 0;
     std::vector<vec3> reference_;
+    std::vector<double> allowance2_;  // squared, m^2, per particle
+    std::vector<std::uint32_t> widened_;
+    std::vector<std::pair<double, std::uint32_t>> fast_;  // choose_widened's scratch: (moved^2, particle)
+    std::vector<double> gaps_;                            // widen_allowances' scratch, m
+    bool widened_pairs_ = false;                          // this build listed pairs beyond the skin
     cell_list cells_;
     std::vector<index_pair> candidates_, fresh_, pairs_;
     std::vector<std::size_t> row_start_, row_fill_;
