@@ -4,6 +4,9 @@
 //   cell_list_build    cell_list::build over the particles, 2 r_max cells            ns per particle
 //   pair_list_rebuild  pair_list::rebuild (cell sweep, candidate pairs within skin)    ns per particle
 //   pair_list_update   pair_list::update when nothing moved (the per-step check)       ns per particle
+//   pair_list_debris   pair_list::update, rebuilds included, while the 30 outermost particles fly out and back
+//                      at 5 to 30 m/s (debris after a breakage) and the rest stay: the list's own rebuild rule
+//                      against its per-step cost                                        ns per particle-step
 //   wall_contacts      accumulate_wall_forces of the full law on the particles pressed 0.1 mm into two walls,
 //                      list update included                                            ns per wall contact
 //   leapfrog_step      one leapfrog step of a rotational state with no forces          ns per particle
@@ -36,6 +39,7 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -119,6 +123,32 @@ int main(int argc, char** argv) {
         results.push_back(time_kernel("pair_list_update", n, 100 * scale, repeats,
                                       [&] { (void)pairs.update(state.positions(), state.radii()); }));
 
+        // The paper's step; each piece of debris turns back after 2000 steps, so the scene repeats itself.
+        const double debris_dt = 2.74e-8;
+        const std::size_t debris = 30, turn_after = 2000;
+        agglo::vec3 centre = agglo::vec3::Zero();
+        for (const agglo::vec3& c : spheres.centres) centre += c / n;
+        std::vector<std::size_t> outermost(spheres.size());
+        for (std::size_t i = 0; i < outermost.size(); ++i) outermost[i] = i;
+        std::partial_sort(outermost.begin(), outermost.begin() + debris, outermost.end(), [&](std::size_t a, std::size_t b) {
+            return (spheres.centres[a] - centre).squaredNorm() > (spheres.centres[b] - centre).squaredNorm();
+        });
+        std::vector<agglo::vec3> flying = spheres.centres, velocity(debris);
+        for (std::size_t k = 0; k < debris; ++k)
+            velocity[k] = (5.0 + 25.0 * static_cast<double>(k) / (debris - 1)) *
+                          (spheres.centres[outermost[k]] - centre).normalized();
+        agglo::pair_list<agglo::history_of<law_type>> debris_pairs(skin);
+        std::size_t debris_steps = 0;
+        const std::uint64_t rebuilds_before = debris_pairs.rebuilds();
+        results.push_back(time_kernel("pair_list_debris", n, 100 * scale, repeats, [&] {
+            (void)debris_pairs.update(flying, state.radii());
+            const double direction = (debris_steps / turn_after) % 2 == 0 ? 1.0 : -1.0;
+            for (std::size_t k = 0; k < debris; ++k) flying[outermost[k]] += (direction * debris_dt) * velocity[k];
+            ++debris_steps;
+        }));
+        const double steps_per_debris_rebuild =
+            static_cast<double>(debris_steps) / static_cast<double>(debris_pairs.rebuilds() - rebuilds_before);
+
         // Two walls pressed 0.1 mm (0.4 small radii) into the top and the bottom of the agglomerate, so that tens of
         // particles touch each, as under load.
         double top = -1.0, bottom = 1.0;
@@ -189,6 +219,8 @@ int main(int argc, char** argv) {
 
         fmt::print("bench_kernels: the default agglomerate ({} particles), median of {} repeats (minimum)\n",
                    spheres.size(), repeats);
+        fmt::print("pair_list_debris: a rebuild every {:.1f} steps (the uniform rule, skin/2, would need one every "
+                   "{:.1f})\n", steps_per_debris_rebuild, 0.5 * skin / (30.0 * debris_dt));
         std::string csv = "kernel,items_per_call,median_ns_per_item,min_ns_per_item\n";
         for (const measured& m : results) {
             fmt::print("{:<18} {:>9.0f} items  {:8.2f} ns per item  ({:8.2f})\n", m.kernel, m.items, m.median_ns,

@@ -130,7 +130,7 @@ TEST_CASE("pair_list: excluded contacts flag every listed excluded pair (brute f
 TEST_CASE("pair_list: debris flying into a cluster widens its allowance, rebuilds less and never misses a contact") {
     // A slowly shaken cluster and two spheres that fly at 30 m/s from 5 mm away into it and through it. The
     // uniform rule (rebuild when anything moved skin/2) is followed by a shadow reference in the test; the list
-    // must miss no contact at any step (brute force) and rebuild at most a quarter as often as that rule (40 of 267
+    // must miss no contact at any step (brute force) and rebuild at most a quarter as often as that rule (45 of 267
     // when written).
     agglo::rng g(77);
     const std::size_t cluster = 300, n = cluster + 2;

@@ -2,8 +2,8 @@
 // the candidate pairs i < j with |x_i - x_j| < r_i + r_j + skin, found through a uniform cell list and kept until
 // some particle has moved more than its allowance since the build. The allowance is skin/2, except for the few
 // fastest particles of the last interval (debris flying off a broken agglomerate): such a particle i gets a skin
-// of its own, s_i = its gap to its widened_neighbours-th nearest particle, the pairs within s_i of it join the
-// list, and its allowance is s_i/2. Every pair left out of the list then has a gap of at least both particles'
+// of its own, s_i = its gap to its (widened_neighbours + 1)-th nearest particle, the nearer ones join the list,
+// and its allowance is s_i/2. Every pair left out of the list then has a gap of at least both particles'
 // skins, so the two allowances add up to no more than it: no two particles that were farther apart than
 // r_i + r_j + skin can have come into contact, no contact is ever missed, and a lone fast particle (or a small
 // bonded piece of debris, whose own bonds leave gaps wider than the skin) no longer forces a rebuild every
@@ -93,7 +93,7 @@ public:
 
     // The most particles a rebuild widens the allowance of (each costs a pass over all particles), and how many
     // of its nearest particles each then lists besides those within the skin.
-    static constexpr std::size_t max_widened = 16;
+    static constexpr std::size_t max_widened = 64;
     static constexpr std::size_t widened_neighbours = 8;
 
     // Rebuilds when needed (first call, a changed particle count, or some particle displaced by more than its
@@ -279,10 +279,13 @@ private:
         for (std::size_t k = 0; k < kept; ++k) widened_.push_back(fast_[k].second);
     }
 
-    // A widened particle's own skin s_i is its gap |x_i - x_j| - r_i - r_j to its widened_neighbours-th nearest
-    // particle (infinite with fewer others); the pairs closer than that which the skin left out become candidates
-    // (a pair two widened particles both add is listed once, sort_candidates), and a_i = max(skin, s_i) / 2.
-    // s_i is shortened by a relative 1e-12, far above the rounding of the square root, so that the bound holds in
+    // A widened particle's own skin s_i is its gap |x_i - x_j| - r_i - r_j to its (widened_neighbours + 1)-th
+    // nearest particle (infinite with fewer others); the nearer ones that the skin left out become candidates (a pair two
+    // widened particles both add is listed once, sort_candidates), and a_i = max(skin, s_i) / 2. The nearest are
+    // kept in a heap of widened_neighbours + 1 in one pass over all particles; once it is full, a particle is
+    // taken only if its squared distance is below (s + r_i + r_j)^2 for the heap's largest gap s, so that most
+    // cost no square root. Every particle left out has a gap of at least s_i up to the rounding of the squares
+    // (a relative 1e-16), and s_i is shortened by a relative 1e-9 for the allowance, so that the bound holds in
     // floating point.
     template <class Radii>
     void widen_allowances(const Radii& radii) {
@@ -290,28 +293,52 @@ private:
         const double half = 0.5 * skin_;
         allowance2_.assign(n, half * half);
         widened_pairs_ = false;
+        if (n < 2) return;  // nothing to meet, and no cells were built
+        const auto farther = [](const std::pair<double, std::uint32_t>& p, const std::pair<double, std::uint32_t>& q) {
+            return p.first < q.first;
+        };
         for (const std::uint32_t a : widened_) {
             const double ra = radii[a];
+            const vec3 xa = reference_[a];
+            // The particles of the 27 cells around it are some of all: if widened_neighbours of them lie within
+            // twice the skin, s_i does too, and widening would not repay its pass (a particle of a moving layer).
             gaps_.clear();
-            for (std::size_t b = 0; b < n; ++b)
-                if (b != a)
-                    gaps_.push_back((reference_[a] - reference_[b]).norm() - ra - static_cast<double>(radii[b]));
-            double own = std::numeric_limits<double>::infinity();
+            cells_.for_each_near(xa, [&](std::uint32_t b) {
+                if (b != a) gaps_.push_back((xa - reference_[b]).norm() - ra - static_cast<double>(radii[b]));
+            });
             if (gaps_.size() > widened_neighbours) {
                 std::nth_element(gaps_.begin(), gaps_.begin() + static_cast<std::ptrdiff_t>(widened_neighbours), gaps_.end());
-                own = gaps_[widened_neighbours] * (1.0 - 1e-12);
+                if (gaps_[widened_neighbours] < 2.0 * skin_) continue;
             }
+            nearest_.clear();
             for (std::size_t b = 0; b < n; ++b) {
                 if (b == a) continue;
                 const double rb = radii[b];
+                const double distance2 = (xa - reference_[b]).squaredNorm();
+                if (nearest_.size() > widened_neighbours) {
+                    const double reach = nearest_.front().first + ra + rb;
+                    if (reach < 0.0 || !(distance2 < reach * reach)) continue;
+                }
+                const double gap = std::sqrt(distance2) - ra - rb;
+                if (nearest_.size() > widened_neighbours) {
+                    if (!(gap < nearest_.front().first)) continue;
+                    std::pop_heap(nearest_.begin(), nearest_.end(), farther);
+                    nearest_.pop_back();
+                }
+                nearest_.emplace_back(gap, static_cast<std::uint32_t>(b));
+                std::push_heap(nearest_.begin(), nearest_.end(), farther);
+            }
+            const double own = nearest_.size() > widened_neighbours ? nearest_.front().first
+                                                                    : std::numeric_limits<double>::infinity();
+            if (!(own > skin_)) continue;
+            for (const auto& [gap, b] : nearest_) {
+                const double rb = radii[b];
                 const double reach = ra + rb + skin_;
-                const double distance2 = (reference_[a] - reference_[b]).squaredNorm();
-                if (distance2 < reach * reach || !(std::sqrt(distance2) - ra - rb < own)) continue;
-                const auto other = static_cast<std::uint32_t>(b);
-                candidates_.push_back(a < other ? index_pair{a, other} : index_pair{other, a});
+                if (!(gap < own) || (xa - reference_[b]).squaredNorm() < reach * reach) continue;
+                candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
                 widened_pairs_ = true;
             }
-            const double widened = 0.5 * std::max(skin_, own);
+            const double widened = 0.5 * own * (1.0 - 1e-9);
             allowance2_[a] = widened * widened;
         }
     }
@@ -389,6 +416,7 @@ private:
     std::vector<std::uint32_t> widened_;
     std::vector<std::pair<double, std::uint32_t>> fast_;  // choose_widened's scratch: (moved^2, particle)
     std::vector<double> gaps_;                            // widen_allowances' scratch, m
+    std::vector<std::pair<double, std::uint32_t>> nearest_;  // widen_allowances' heap: (gap, particle)
     bool widened_pairs_ = false;                          // this build listed pairs beyond the skin
     cell_list cells_;
     std::vector<index_pair> candidates_, fresh_, pairs_;
