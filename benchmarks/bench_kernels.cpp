@@ -130,9 +130,11 @@ int main(int argc, char** argv) {
         for (const agglo::vec3& c : spheres.centres) centre += c / n;
         std::vector<std::size_t> outermost(spheres.size());
         for (std::size_t i = 0; i < outermost.size(); ++i) outermost[i] = i;
-        std::partial_sort(outermost.begin(), outermost.begin() + debris, outermost.end(), [&](std::size_t a, std::size_t b) {
-            return (spheres.centres[a] - centre).squaredNorm() > (spheres.centres[b] - centre).squaredNorm();
-        });
+        std::partial_sort(outermost.begin(), outermost.begin() + debris, outermost.end(),
+                          [&](std::size_t a, std::size_t b) {
+                              return (spheres.centres[a] - centre).squaredNorm() >
+                                     (spheres.centres[b] - centre).squaredNorm();
+                          });
         std::vector<agglo::vec3> flying = spheres.centres, velocity(debris);
         for (std::size_t k = 0; k < debris; ++k)
             velocity[k] = (5.0 + 25.0 * static_cast<double>(k) / (debris - 1)) *

@@ -275,13 +275,16 @@ private:
         }
         const std::size_t kept = std::min(max_widened, fast_.size());
         std::partial_sort(fast_.begin(), fast_.begin() + static_cast<std::ptrdiff_t>(kept), fast_.end(),
-                          [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+                          [](const auto& a, const auto& b) {
+                              return a.first > b.first || (a.first == b.first && a.second < b.second);
+                          });
         for (std::size_t k = 0; k < kept; ++k) widened_.push_back(fast_[k].second);
     }
 
     // A widened particle's own skin s_i is its gap |x_i - x_j| - r_i - r_j to its (widened_neighbours + 1)-th
-    // nearest particle (infinite with fewer others); the nearer ones that the skin left out become candidates (a pair two
-    // widened particles both add is listed once, sort_candidates), and a_i = max(skin, s_i) / 2. The nearest are
+    // nearest particle (infinite with fewer others); the nearer ones that the skin left out become candidates (a
+    // pair two widened particles both add is listed once, sort_candidates), and a_i = s_i / 2 where s_i exceeds
+    // the skin (skin/2 elsewhere). The nearest are
     // kept in a heap of widened_neighbours + 1 in one pass over all particles; once it is full, a particle is
     // taken only if its squared distance is below (s + r_i + r_j)^2 for the heap's largest gap s, so that most
     // cost no square root. Every particle left out has a gap of at least s_i up to the rounding of the squares
@@ -294,7 +297,8 @@ private:
         allowance2_.assign(n, half * half);
         widened_pairs_ = false;
         if (n < 2) return;  // nothing to meet, and no cells were built
-        const auto farther = [](const std::pair<double, std::uint32_t>& p, const std::pair<double, std::uint32_t>& q) {
+        // The heap's front is the farthest of the nearest kept.
+        const auto nearer = [](const std::pair<double, std::uint32_t>& p, const std::pair<double, std::uint32_t>& q) {
             return p.first < q.first;
         };
         for (const std::uint32_t a : widened_) {
@@ -307,7 +311,8 @@ private:
                 if (b != a) gaps_.push_back((xa - reference_[b]).norm() - ra - static_cast<double>(radii[b]));
             });
             if (gaps_.size() > widened_neighbours) {
-                std::nth_element(gaps_.begin(), gaps_.begin() + static_cast<std::ptrdiff_t>(widened_neighbours), gaps_.end());
+                const auto kth = gaps_.begin() + static_cast<std::ptrdiff_t>(widened_neighbours);
+                std::nth_element(gaps_.begin(), kth, gaps_.end());
                 if (gaps_[widened_neighbours] < 2.0 * skin_) continue;
             }
             nearest_.clear();
@@ -322,11 +327,11 @@ private:
                 const double gap = std::sqrt(distance2) - ra - rb;
                 if (nearest_.size() > widened_neighbours) {
                     if (!(gap < nearest_.front().first)) continue;
-                    std::pop_heap(nearest_.begin(), nearest_.end(), farther);
+                    std::pop_heap(nearest_.begin(), nearest_.end(), nearer);
                     nearest_.pop_back();
                 }
                 nearest_.emplace_back(gap, static_cast<std::uint32_t>(b));
-                std::push_heap(nearest_.begin(), nearest_.end(), farther);
+                std::push_heap(nearest_.begin(), nearest_.end(), nearer);
             }
             const double own = nearest_.size() > widened_neighbours ? nearest_.front().first
                                                                     : std::numeric_limits<double>::infinity();
