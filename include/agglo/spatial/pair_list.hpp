@@ -212,7 +212,8 @@ public:
 
     [[nodiscard]] double skin() const noexcept { return skin_; }
     [[nodiscard]] std::uint64_t rebuilds() const noexcept { return rebuilds_; }
-    // How far particle i may move from where the last build saw it before the list must be rebuilt, m.
+    // How far particle i (below the particle count of the last build) may move from where that build saw it before
+    // the list must be rebuilt, m.
     [[nodiscard]] double allowance(std::size_t i) const noexcept { return std::sqrt(allowance2_[i]); }
 
 private:
