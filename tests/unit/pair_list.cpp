@@ -128,12 +128,12 @@ TEST_CASE("pair_list: excluded contacts flag every listed excluded pair (brute f
 }
 
 TEST_CASE("pair_list: debris flying into a cluster widens its allowance, rebuilds less and never misses a contact") {
-    // A slowly shaken cluster and two spheres that fly at 30 m/s from 5 mm away into it and through it. The
-    // uniform rule (rebuild when anything moved skin/2) is followed by a shadow reference in the test; the list
-    // must miss no contact at any step (brute force) and rebuild at most a quarter as often as that rule (45 of 267
-    // when written).
+    // A slowly shaken cluster, two spheres that fly at 30 m/s from 5 mm away into it and through it, and two more
+    // that fly at each other above it, so that two widened spheres meet. The uniform rule (rebuild when anything
+    // moved skin/2) is followed by a shadow reference in the test; the list must miss no contact at any step
+    // (brute force) and rebuild at most a quarter as often as that rule.
     agglo::rng g(77);
-    const std::size_t cluster = 300, n = cluster + 2;
+    const std::size_t cluster = 300, n = cluster + 4;
     std::vector<agglo::vec3> x(n), v(n);
     std::vector<double> r(n);
     for (std::size_t i = 0; i < cluster; ++i) {
@@ -141,15 +141,20 @@ TEST_CASE("pair_list: debris flying into a cluster widens its allowance, rebuild
         r[i] = g.uniform(1e-4, 3e-4);
         v[i] = 0.01 * g.in_unit_ball();
     }
-    for (std::size_t i = cluster; i < n; ++i) {
+    for (std::size_t i = cluster; i < cluster + 2; ++i) {
         x[i] = agglo::vec3(6e-3, (i == cluster ? 1.0 : -1.0) * 8e-4, 1e-4);  // 1.4 mm apart
-        r[i] = 1e-4;
         v[i] = agglo::vec3(-30.0, 0.0, 0.0);
     }
+    for (std::size_t i = cluster + 2; i < n; ++i) {  // meet at x = 0, 2 mm above the cluster, after 2000 steps
+        const double side = i == cluster + 2 ? 1.0 : -1.0;
+        x[i] = agglo::vec3(side * 6e-3, 0.0, 3e-3);
+        v[i] = agglo::vec3(-side * 30.0, 0.0, 0.0);
+    }
+    for (std::size_t i = cluster; i < n; ++i) r[i] = 1e-4;
     const double dt = 1e-7, skin = 5e-5;  // 3e-6 m per step: the uniform rule rebuilds every 9 steps
     agglo::pair_list<> pairs(skin);
     std::vector<agglo::vec3> shadow_reference;
-    std::size_t uniform_rebuilds = 0, checked_debris_contacts = 0;
+    std::size_t uniform_rebuilds = 0, checked_debris_contacts = 0, debris_meetings = 0;
     const int steps = 2400;  // through the cluster from x = 1 mm to -1 mm after step 1667
     for (int step = 0; step < steps; ++step) {
         pairs.update(x, r);
@@ -161,19 +166,25 @@ TEST_CASE("pair_list: debris flying into a cluster widens its allowance, rebuild
             ++uniform_rebuilds;
         }
         std::set<std::uint64_t> listed;
-        for (std::size_t k = 0; k < pairs.size(); ++k) listed.insert(key(pairs[k].i, pairs[k].j));
+        for (std::size_t k = 0; k < pairs.size(); ++k) {
+            listed.insert(key(pairs[k].i, pairs[k].j));
+            // Sorted, and a pair that two widened spheres both add is there once.
+            if (k > 0) REQUIRE(key(pairs[k - 1].i, pairs[k - 1].j) < key(pairs[k].i, pairs[k].j));
+        }
         for (std::uint32_t i = 0; i < n; ++i)
             for (std::uint32_t j = i + 1; j < n; ++j)
                 if ((x[i] - x[j]).norm() < r[i] + r[j]) {
                     REQUIRE(listed.count(key(i, j)) == 1);
                     if (j >= cluster) ++checked_debris_contacts;
+                    if (i >= cluster) ++debris_meetings;
                 }
-        if (step == 100)  // 0.3 mm flown: half the 1.4 mm to the other one, not skin/2
+        if (step == 100)  // 0.3 mm flown: half the gap to the 9th nearest sphere, millimetres away, not skin/2
             for (std::size_t i = cluster; i < n; ++i) CHECK(pairs.allowance(i) > 10.0 * skin);
         for (std::size_t i = 0; i < n; ++i) x[i] += dt * v[i];
     }
     INFO("rebuilds " << pairs.rebuilds() << ", the uniform rule's " << uniform_rebuilds);
     CHECK(checked_debris_contacts > 50);
+    CHECK(debris_meetings > 20);
     CHECK(uniform_rebuilds > 250);
     CHECK(4 * pairs.rebuilds() < uniform_rebuilds);
 }
