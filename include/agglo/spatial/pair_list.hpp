@@ -296,7 +296,6 @@ private:
         const std::size_t n = reference_.size();
         const double half = 0.5 * skin_;
         allowance2_.assign(n, half * half);
-        widened_pairs_ = false;
         if (n < 2) return;  // nothing to meet, and no cells were built
         // The heap's front is the farthest of the nearest kept.
         const auto nearer = [](const std::pair<double, std::uint32_t>& p, const std::pair<double, std::uint32_t>& q) {
@@ -342,7 +341,6 @@ private:
                 const double reach = ra + rb + skin_;
                 if (!(gap < own) || (xa - reference_[b]).squaredNorm() < reach * reach) continue;
                 candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
-                widened_pairs_ = true;
             }
             const double widened = 0.5 * own * (1.0 - 1e-9);
             allowance2_[a] = widened * widened;
@@ -369,7 +367,7 @@ private:
                 fresh_[c] = x;
             }
         }
-        if (!widened_pairs_) return;
+        if (widened_.empty()) return;  // only widened particles add pairs that may come twice
         const auto last = std::unique(fresh_.begin(), fresh_.end(), [](const index_pair& p, const index_pair& q) {
             return p.i == q.i && p.j == q.j;
         });
@@ -423,7 +421,6 @@ private:
     std::vector<std::pair<double, std::uint32_t>> fast_;  // choose_widened's scratch: (moved^2, particle)
     std::vector<double> gaps_;                            // widen_allowances' scratch, m
     std::vector<std::pair<double, std::uint32_t>> nearest_;  // widen_allowances' heap: (gap, particle)
-    bool widened_pairs_ = false;                          // this build listed pairs beyond the skin
     cell_list cells_;
     std::vector<index_pair> candidates_, fresh_, pairs_;
     std::vector<std::size_t> row_start_, row_fill_;
