@@ -364,7 +364,7 @@ TEST_CASE("through the driver, the 2020 criterion breaks a compressed bond only 
     }
 }
 
-#if AGGLO_DETAIL_BOND_DISPATCH
+#if AGGLO_DETAIL_SIMD_DISPATCH
 TEST_CASE("every instruction set's copy of the bond law gives the same bits, partial chunks and breaks included") {
     // 150 particles on a jittered cubic grid with random spins and velocities, bonded to their grid neighbours and
     // one diagonal (461 bonds: a full chunk of 256 and a partial one of 205, which leaves a tail for 2, 4 and 8
@@ -404,8 +404,8 @@ TEST_CASE("every instruction set's copy of the bond law gives the same bits, par
         std::vector<agglo::vec3> positions, spins;
         std::vector<std::size_t> broken;
     };
-    const auto run = [&](std::optional<agglo::detail::bond_isa> isa) {
-        agglo::detail::pinned_bond_isa() = isa;
+    const auto run = [&](std::optional<agglo::detail::simd_isa> isa) {
+        agglo::detail::pinned_simd_isa() = isa;
         agglo::particle_state<true> state = start;
         agglo::bond_state bonds(state, pairs, std::vector<double>(pairs.size(), 0.2e-3));
         agglo::leapfrog integrator(1e-7);
@@ -417,16 +417,16 @@ TEST_CASE("every instruction set's copy of the bond law gives the same bits, par
                                                       .broken)
                     out.broken.push_back(b.bond);
             });
-        agglo::detail::pinned_bond_isa().reset();
+        agglo::detail::pinned_simd_isa().reset();
         out.positions.assign(state.positions().begin(), state.positions().end());
         out.spins.assign(state.angular_velocities().begin(), state.angular_velocities().end());
         return out;
     };
-    const outcome reference = run(agglo::detail::bond_isa::build);
+    const outcome reference = run(agglo::detail::simd_isa::build);
     REQUIRE(!reference.broken.empty());
     REQUIRE(reference.broken.size() < pairs.size() / 2);
-    const agglo::detail::bond_isa best = agglo::detail::processor_bond_isa();
-    for (const agglo::detail::bond_isa isa : {agglo::detail::bond_isa::avx2, agglo::detail::bond_isa::avx512}) {
+    const agglo::detail::simd_isa best = agglo::detail::processor_simd_isa();
+    for (const agglo::detail::simd_isa isa : {agglo::detail::simd_isa::avx2, agglo::detail::simd_isa::avx512}) {
         if (static_cast<int>(isa) > static_cast<int>(best)) {
             WARN("this processor lacks instruction set " << static_cast<int>(isa) << ": its copy is not tested");
             continue;

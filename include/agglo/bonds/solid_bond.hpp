@@ -148,18 +148,18 @@ public:
         double dissipated = 0.0;
         bool default_break = false;
         if (damping_time() > 0.0) {
-            dissipated = detail::solid_bond_kernel<true, detail::bond_isa::build>(constants, s, m, c, spin_dt, dt,
+            dissipated = detail::solid_bond_kernel<true, detail::simd_isa::build>(constants, s, m, c, spin_dt, dt,
                                                                                   default_break);
         } else {
-#if AGGLO_DETAIL_BOND_DISPATCH
-            const detail::bond_isa isa = detail::pinned_bond_isa().value_or(detail::processor_bond_isa());
-            if (isa == detail::bond_isa::avx512)
+#if AGGLO_DETAIL_SIMD_DISPATCH
+            const detail::simd_isa isa = detail::chosen_simd_isa();
+            if (isa == detail::simd_isa::avx512)
                 dissipated = detail::solid_bond_kernel_avx512(constants, s, m, c, spin_dt, dt, default_break);
-            else if (isa == detail::bond_isa::avx2)
+            else if (isa == detail::simd_isa::avx2)
                 dissipated = detail::solid_bond_kernel_avx2(constants, s, m, c, spin_dt, dt, default_break);
             else
 #endif
-                dissipated = detail::solid_bond_kernel<false, detail::bond_isa::build>(constants, s, m, c, spin_dt, dt,
+                dissipated = detail::solid_bond_kernel<false, detail::simd_isa::build>(constants, s, m, c, spin_dt, dt,
                                                                                      default_break);
         }
         finish_breaks(s, m, default_break, any_break);

@@ -24,9 +24,11 @@
 //
 // Two passes over the pair list: the first streams through the non-excluded candidates computing distances only and
 // collects the touching ones without a branch on the outcome; the second evaluates the law on those and adds the
-// forces, torques and energies in list order. With a thread pool (contact_options::pool) the laws of blocks of 64
-// touching pairs run on its threads (a pair's history is its own) and the additions stay in list order on the
-// calling thread, so the results do not depend on the thread count. Cost: O(P) per step with a few square roots per
+// forces, torques and energies in list order. For the paper's law and its subsets with one material, the second
+// pass runs the law in SIMD batches of 64 pairs (detail/contact_batch.hpp), whose results are the scalar law's bit
+// for bit. With a thread pool (contact_options::pool) the laws of blocks of 64 touching pairs run on its threads (a
+// pair's history is its own) and the additions stay in list order on the calling thread, so the results do not
+// depend on the thread count. Cost: O(P) per step with a few square roots per
 // touching pair; no allocation except when a list or the threads' workspace grows.
 #pragma once
 
@@ -47,6 +49,7 @@
 #include "agglo/core/materials.hpp"
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
+#include "agglo/forces/detail/contact_batch.hpp"
 #include "agglo/forces/midpoint_work.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/walls/plane_wall.hpp"
@@ -64,6 +67,7 @@ struct contact_thread_workspace {
     std::vector<contact_kinematics> kinematics;
     std::vector<contact_result> results;
     std::vector<unsigned char> evaluated;
+    std::vector<detail::contact_batch> batches;
 };
 
 struct contact_options {
@@ -161,6 +165,110 @@ void book_separation(const History& h, contact_energy& e, const contact_options&
     e.damping_loss += tangential;
     e.rolling_loss += rolling;
     if (options.dissipative != nullptr) options.dissipative->damping_energy_change -= tangential;
+}
+
+// The second pass of accumulate_contact_forces through the batch law (detail/contact_batch.hpp): the touching pairs
+// in blocks of contact_batch_size, each gathered and evaluated (on the pool's threads, when there are some) and
+// then handed to `add` in pair order on the calling thread, with the records the scalar law would have left.
+template <class S, class Law, class History, class Add>
+void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs, const pair_properties& properties,
+                            const contact_options& options, std::size_t touching_count, const Add& add) {
+    using access = pair_list_access<History>;
+    using C = contact_batch;
+    constexpr bool spring = !is_none_v<typename Law::tangential_type>;
+    auto x = state.positions();
+    auto v = state.velocities();
+    auto w = state.angular_velocities();
+    auto inverse_mass = state.inverse_masses();
+    auto radius = state.radii();
+    const std::span<const index_pair> list = pairs.pairs();
+    const std::vector<std::uint32_t>& touching = access::touching(pairs);
+    std::uint8_t* const flags = access::flags(pairs);
+
+    // The block's pairs that can move (two fixed particles are skipped, as the scalar pass skips them), their
+    // law, and their springs stored back.
+    const auto evaluate = [&](std::size_t block, contact_batch& b) {
+        b.size = 0;
+        const std::size_t end = std::min(touching_count, (block + 1) * contact_batch_size);
+        for (std::size_t t = block * contact_batch_size; t < end; ++t) {
+            const std::uint32_t k = touching[t];
+            const std::uint32_t i = list[k].i, j = list[k].j;
+            const double inverse_mass_sum =
+                static_cast<double>(inverse_mass[i]) + static_cast<double>(inverse_mass[j]);
+            if (inverse_mass_sum == 0.0) continue;
+            const vec3 separation = x[i] - x[j];
+            if (!(separation.squaredNorm() > 0.0))
+                throw numerical_instability("accumulate_contact_forces: particles " + std::to_string(i) + " and " +
+                                            std::to_string(j) + " have coincident centres");
+            const vec3 velocity = vec3(v[i]) - vec3(v[j]);
+            const vec3& spin_i = w[i];
+            const vec3& spin_j = w[j];
+            const std::size_t l = b.size++;
+            for (int d = 0; d < 3; ++d) {
+                b.v[C::separation_x + d][l] = separation[d];
+                b.v[C::velocity_x + d][l] = velocity[d];
+                b.v[C::spin_i_x + d][l] = spin_i[d];
+                b.v[C::spin_j_x + d][l] = spin_j[d];
+            }
+            b.v[C::radius_i][l] = radius[i];
+            b.v[C::radius_j][l] = radius[j];
+            b.v[C::inverse_mass_sum][l] = inverse_mass_sum;
+            if constexpr (spring) {
+                const auto& h = pairs.history(k).tangential;
+                for (int d = 0; d < 3; ++d) b.v[C::spring_x + d][l] = h.displacement[d];
+                b.v[C::spring_energy_before][l] = h.energy;
+            }
+            if constexpr (Law::has_history) flags[k] = static_cast<std::uint8_t>(flags[k] | access::contact_flag);
+            b.pair[l] = static_cast<std::uint32_t>(t);
+        }
+        contact_batch_kernel(law, properties, options.dt, b);
+        if constexpr (spring)
+            for (std::size_t l = 0; l < b.size; ++l) {
+                auto& h = pairs.history(touching[b.pair[l]]).tangential;
+                h.displacement = vec3(b.v[C::spring_x][l], b.v[C::spring_y][l], b.v[C::spring_z][l]);
+                h.energy = b.v[C::spring_energy][l];
+            }
+    };
+    const auto column = [](const contact_batch& b, int first, std::size_t l) {
+        return vec3(b.v[first][l], b.v[first + 1][l], b.v[first + 2][l]);
+    };
+    const auto add_batch = [&](const contact_batch& b) {
+        for (std::size_t l = 0; l < b.size; ++l) {
+            contact_kinematics kin;
+            kin.normal = column(b, C::normal_x, l);
+            kin.lever_i = b.v[C::lever_i][l];
+            kin.lever_j = b.v[C::lever_j][l];
+            contact_result r;
+            r.force = column(b, C::force_x, l);
+            r.torque_i = column(b, C::torque_i_x, l);
+            r.torque_j = column(b, C::torque_j_x, l);
+            r.rolling_torque_i = column(b, C::rolling_i_x, l);
+            r.rolling_torque_j = column(b, C::rolling_j_x, l);
+            r.normal_energy = b.v[C::normal_energy][l];
+            r.tangential_energy = b.v[C::spring_energy][l];
+            r.damping_loss = b.v[C::damping_loss][l];
+            r.friction_loss = b.v[C::friction_loss][l];
+            r.rolling_loss = b.v[C::rolling_loss][l];
+            r.normal_damping_force = column(b, C::damping_force_x, l);
+            r.tangential_force = column(b, C::tangential_x, l);
+            if constexpr (spring) r.tangential_energy_change = r.tangential_energy - b.v[C::spring_energy_before][l];
+            r.sliding = b.v[C::sliding][l] != 0.0;
+            add(b.pair[l], kin, r);
+        }
+    };
+    const std::size_t blocks = (touching_count + contact_batch_size - 1) / contact_batch_size;
+    if (options.pool != nullptr && options.workspace != nullptr && options.pool->size() > 1 && blocks > 1) {
+        std::vector<contact_batch>& batches = options.workspace->batches;
+        if (batches.size() < blocks) batches.resize(blocks);
+        options.pool->for_each_index(blocks, [&](std::size_t block) { evaluate(block, batches[block]); });
+        for (std::size_t block = 0; block < blocks; ++block) add_batch(batches[block]);
+    } else {
+        contact_batch b;
+        for (std::size_t block = 0; block < blocks; ++block) {
+            evaluate(block, b);
+            add_batch(b);
+        }
+    }
 }
 
 template <class Law, class History>
@@ -272,6 +380,12 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
     };
     constexpr std::size_t block = 64;
     const std::size_t blocks = (touching_count + block - 1) / block;
+    if constexpr (rotation && detail::has_contact_batch<Law>) {
+        if (ids.empty()) {
+            detail::batched_contact_forces(state, law, pairs, uniform, options, touching_count, add);
+            return out;
+        }
+    }
     if (options.pool != nullptr && options.workspace != nullptr && options.pool->size() > 1 && blocks > 1) {
         contact_thread_workspace& ws = *options.workspace;
         ws.kinematics.resize(touching_count);

@@ -22,9 +22,9 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
-#include <optional>
 
 #include "agglo/bonds/bond_chunk.hpp"
+#include "agglo/core/detail/simd_isa.hpp"
 #include "agglo/core/error.hpp"
 
 #if defined(__SSE2__)
@@ -69,20 +69,7 @@ inline void inverse_square_roots(double* x, std::size_t n) noexcept {
     for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
 }
 
-// The instruction set a copy of the bond law is compiled for: the build's, or one chosen at run time.
-enum class bond_isa { build, avx2, avx512 };
-
-// Release builds for generic x86-64 get SSE2 only, two doubles per instruction; the law's loop is arithmetic-bound,
-// so on processors with AVX-512 or AVX2 it runs a copy compiled for that (eight or four doubles), chosen once at
-// run time. The copies contract nothing into FMA: every lane does the same IEEE operations in the same order as the
-// SSE2 and scalar code, so results are bit for bit the same on every processor.
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(__AVX2__)
-#define AGGLO_DETAIL_BOND_DISPATCH 1
-#if defined(__clang__)
-#define AGGLO_DETAIL_NO_FP_CONTRACT
-#else
-#define AGGLO_DETAIL_NO_FP_CONTRACT gnu::optimize("fp-contract=off")
-#endif
+#if AGGLO_DETAIL_SIMD_DISPATCH
 [[gnu::target("avx2")]] inline void inverse_square_roots_avx2(double* x, std::size_t n) noexcept {
     std::size_t k = 0;
     for (; k + 4 <= n; k += 4)
@@ -97,25 +84,10 @@ enum class bond_isa { build, avx2, avx512 };
     }
     for (; k < n; ++k) x[k] = 1.0 / std::sqrt(x[k]);
 }
-[[nodiscard]] inline bond_isa processor_bond_isa() noexcept {
-    static const bond_isa isa = [] {
-        __builtin_cpu_init();
-        if (__builtin_cpu_supports("avx512f") != 0) return bond_isa::avx512;
-        return __builtin_cpu_supports("avx2") != 0 ? bond_isa::avx2 : bond_isa::build;
-    }();
-    return isa;
-}
-// Lets a test run a narrower copy than the processor's best (empty: the best). Not for use while bonds are evaluated.
-inline std::optional<bond_isa>& pinned_bond_isa() noexcept {
-    static std::optional<bond_isa> pinned;
-    return pinned;
-}
-#else
-#define AGGLO_DETAIL_BOND_DISPATCH 0
 #endif
 
 // Isa: the instruction set of the caller, solid_bond_kernel_avx2 or _avx512 (it is always inlined there).
-template <bool Damped, bond_isa Isa>
+template <bool Damped, simd_isa Isa>
 [[gnu::always_inline]] inline double solid_bond_kernel(const solid_bond_constants& law, const bond_chunk_state& b,
                                                        std::size_t m, bond_chunk& c, double spin_dt, double dt,
                                                        bool& any_break) {
@@ -123,9 +95,9 @@ template <bool Damped, bond_isa Isa>
 #pragma clang fp contract(off)
 #endif
     const auto inverse_roots = [](double* x, std::size_t n) {
-#if AGGLO_DETAIL_BOND_DISPATCH
-        if constexpr (Isa == bond_isa::avx512) return inverse_square_roots_avx512(x, n);
-        if constexpr (Isa == bond_isa::avx2) return inverse_square_roots_avx2(x, n);
+#if AGGLO_DETAIL_SIMD_DISPATCH
+        if constexpr (Isa == simd_isa::avx512) return inverse_square_roots_avx512(x, n);
+        if constexpr (Isa == simd_isa::avx2) return inverse_square_roots_avx2(x, n);
 #endif
         inverse_square_roots(x, n);
     };
@@ -287,18 +259,16 @@ template <bool Damped, bond_isa Isa>
     return dissipated;
 }
 
-#if AGGLO_DETAIL_BOND_DISPATCH
+#if AGGLO_DETAIL_SIMD_DISPATCH
 [[gnu::target("avx2")]] inline double solid_bond_kernel_avx2(const solid_bond_constants& law, const bond_chunk_state& b,
                                                              std::size_t m, bond_chunk& c, double spin_dt, double dt,
                                                              bool& any_break) {
-    return solid_bond_kernel<false, bond_isa::avx2>(law, b, m, c, spin_dt, dt, any_break);
+    return solid_bond_kernel<false, simd_isa::avx2>(law, b, m, c, spin_dt, dt, any_break);
 }
-// AVX-512F brings FMA with it, which GCC would contract the kernel's products and sums into by default (Clang is
-// told so in the kernel itself).
 [[gnu::target("avx512f"), AGGLO_DETAIL_NO_FP_CONTRACT]] inline double solid_bond_kernel_avx512(
     const solid_bond_constants& law, const bond_chunk_state& b, std::size_t m, bond_chunk& c, double spin_dt,
     double dt, bool& any_break) {
-    return solid_bond_kernel<false, bond_isa::avx512>(law, b, m, c, spin_dt, dt, any_break);
+    return solid_bond_kernel<false, simd_isa::avx512>(law, b, m, c, spin_dt, dt, any_break);
 }
 #endif
 
