@@ -19,6 +19,13 @@
 #include <optional>
 #include <vector>
 
+// A build that may contract products and sums into FMA (-march=native on a processor with FMA) rounds the scalar
+// law as it pleases, and the batch cannot follow it bit for bit there; the suite's builds target generic x86-64.
+#if defined(__FMA__)
+TEST_CASE("the batch law is compared with the scalar law only in builds without FMA contraction") {
+    WARN("this build may contract into FMA: the batch law's bits are not compared with the scalar law's");
+}
+#else
 namespace {
 using batch = agglo::detail::contact_batch;
 using agglo::vec3;
@@ -281,3 +288,4 @@ TEST_CASE("a run through the batch law equals the scalar path bit for bit, on on
         CHECK(batched_run.energies == reference.energies);
     }
 }
+#endif
