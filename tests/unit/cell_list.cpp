@@ -151,3 +151,31 @@ TEST_CASE("cell_list rejects bad input") {
     const std::vector<vec3> huge{vec3(-1e308, 0.0, 0.0), vec3(1e308, 0.0, 0.0)};
     CHECK_THROWS_AS(cells.build(huge, 1.0), agglo::numerical_instability);
 }
+
+TEST_CASE("cell_list shells visit every point once, outwards, each no nearer than the shell's bound") {
+    // A dense cluster and far outliers, which the grid box leaves out and clamps into its boundary cells; probes
+    // inside the cluster, at its edge and among the outliers.
+    agglo::rng g(21);
+    std::vector<vec3> points;
+    for (int k = 0; k < 3000; ++k) points.push_back(g.in_unit_ball());
+    for (int k = 0; k < 12; ++k) points.push_back(40.0 * g.in_unit_ball().normalized());
+    agglo::cell_list cells;
+    const double h = 0.1;
+    cells.build(points, h);
+    for (const vec3& probe : {vec3(0.0, 0.0, 0.0), vec3(0.95, 0.1, -0.2), points[3003], vec3(-60.0, 5.0, 1.0)}) {
+        std::vector<int> shell_of(points.size(), -1);
+        std::int64_t shell = 0;
+        for (; cells.for_each_in_shell(probe, shell, [&](std::uint32_t j) {
+                 CHECK(shell_of[j] == -1);
+                 shell_of[j] = static_cast<int>(shell);
+             });
+             ++shell) {
+        }
+        for (std::size_t j = 0; j < points.size(); ++j) {
+            REQUIRE(shell_of[j] >= 0);
+            // Outside shells 0 .. s - 1 lies at least (s - 1) h away.
+            CHECK((points[j] - probe).norm() >= static_cast<double>(shell_of[j] - 1) * h * (1.0 - 1e-12));
+        }
+        CHECK(!cells.for_each_in_shell(probe, shell + 1, [](std::uint32_t) { FAIL("a point beyond the last shell"); }));
+    }
+}

@@ -24,8 +24,10 @@
 // Forced inlining keeps the whole law in registers.
 #if defined(__GNUC__) || defined(__clang__)
 #define AGGLO_DETAIL_FORCE_INLINE [[gnu::always_inline]] inline
+#define AGGLO_DETAIL_INLINE_LAMBDA __attribute__((always_inline))
 #else
 #define AGGLO_DETAIL_FORCE_INLINE inline
+#define AGGLO_DETAIL_INLINE_LAMBDA
 #endif
 
 namespace agglo {

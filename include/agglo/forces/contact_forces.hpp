@@ -168,11 +168,15 @@ void book_separation(const History& h, contact_energy& e, const contact_options&
 }
 
 // The second pass of accumulate_contact_forces through the batch law (detail/contact_batch.hpp): the touching pairs
-// in blocks of contact_batch_size, each gathered and evaluated (on the pool's threads, when there are some) and
-// then handed to `add` in pair order on the calling thread, with the records the scalar law would have left.
-template <class S, class Law, class History, class Add>
+// in blocks of contact_batch_size, each gathered and evaluated (on the pool's threads, when there are some), then
+// added in pair order on the calling thread: the forces and torques here, the rest by `add_records` from the
+// records the scalar law would have left. The pairs come sorted by their first particle, whose sums are held in
+// registers while it stays the same (added in memory, each pair's sum waits for the last one's store); no pair's
+// second particle is its first, so the sums are those of the scalar pass, in its order.
+template <class S, class Law, class History, class AddRecords>
 void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs, const pair_properties& properties,
-                            const contact_options& options, std::size_t touching_count, const Add& add) {
+                            const contact_options& options, std::size_t touching_count,
+                            const AddRecords& add_records) {
     using access = pair_list_access<History>;
     using C = contact_batch;
     constexpr bool spring = !is_none_v<typename Law::tangential_type>;
@@ -232,16 +236,32 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
     const auto column = [](const contact_batch& b, int first, std::size_t l) {
         return vec3(b.v[first][l], b.v[first + 1][l], b.v[first + 2][l]);
     };
+    auto f = state.forces();
+    auto torque = state.torques();
     const auto add_batch = [&](const contact_batch& b) {
+        if (b.size == 0) return;
+        std::uint32_t held = list[touching[b.pair[0]]].i;
+        vec3 held_force = f[held], held_torque = torque[held];
         for (std::size_t l = 0; l < b.size; ++l) {
+            const std::uint32_t k = touching[b.pair[l]];
+            const std::uint32_t i = list[k].i, j = list[k].j;
+            if (i != held) {
+                f[held] = held_force;
+                torque[held] = held_torque;
+                held = i;
+                held_force = f[i];
+                held_torque = torque[i];
+            }
+            const vec3 force = column(b, C::force_x, l);
+            held_force += force;
+            f[j] -= force;
+            held_torque += column(b, C::torque_i_x, l);
+            torque[j] += column(b, C::torque_j_x, l);
             contact_kinematics kin;
             kin.normal = column(b, C::normal_x, l);
             kin.lever_i = b.v[C::lever_i][l];
             kin.lever_j = b.v[C::lever_j][l];
             contact_result r;
-            r.force = column(b, C::force_x, l);
-            r.torque_i = column(b, C::torque_i_x, l);
-            r.torque_j = column(b, C::torque_j_x, l);
             r.rolling_torque_i = column(b, C::rolling_i_x, l);
             r.rolling_torque_j = column(b, C::rolling_j_x, l);
             r.normal_energy = b.v[C::normal_energy][l];
@@ -253,8 +273,10 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
             r.tangential_force = column(b, C::tangential_x, l);
             if constexpr (spring) r.tangential_energy_change = r.tangential_energy - b.v[C::spring_energy_before][l];
             r.sliding = b.v[C::sliding][l] != 0.0;
-            add(b.pair[l], kin, r);
+            add_records(i, j, kin, r);
         }
+        f[held] = held_force;
+        torque[held] = held_torque;
     };
     const std::size_t blocks = (touching_count + contact_batch_size - 1) / contact_batch_size;
     if (options.pool != nullptr && options.workspace != nullptr && options.pool->size() > 1 && blocks > 1) {
@@ -364,6 +386,13 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
         }
         return true;
     };
+    // Inlined, so that the records it reads stay in registers rather than being built in memory for each pair.
+    const auto add_records = [&](std::uint32_t i, std::uint32_t j, const contact_kinematics& kin,
+                                 const contact_result& r) AGGLO_DETAIL_INLINE_LAMBDA {
+        if (options.dissipative != nullptr) options.dissipative->add_pair(i, j, r, kin);
+        detail::add_energy(out.energy, r);
+        ++out.contacts;
+    };
     const auto add = [&](std::size_t t, const contact_kinematics& kin, const contact_result& r) {
         const std::uint32_t k = touching[t];
         const std::uint32_t i = list[k].i, j = list[k].j;
@@ -374,15 +403,13 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
             torque[i] += r.torque_i;
             torque[j] += r.torque_j;
         }
-        if (options.dissipative != nullptr) options.dissipative->add_pair(i, j, r, kin);
-        detail::add_energy(out.energy, r);
-        ++out.contacts;
+        add_records(i, j, kin, r);
     };
     constexpr std::size_t block = 64;
     const std::size_t blocks = (touching_count + block - 1) / block;
     if constexpr (rotation && detail::has_contact_batch<Law>) {
         if (ids.empty()) {
-            detail::batched_contact_forces(state, law, pairs, uniform, options, touching_count, add);
+            detail::batched_contact_forces(state, law, pairs, uniform, options, touching_count, add_records);
             return out;
         }
     }

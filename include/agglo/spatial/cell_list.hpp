@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <span>
 #include <vector>
 
@@ -112,6 +113,40 @@ public:
                 const std::uint32_t ob = start_[flat(x_lo, oy, oz)], oe = start_[flat(x_hi, oy, oz) + 1];
                 for (std::uint32_t k = ob; k < oe; ++k) visit(order_[k]);
             }
+    }
+
+    // Calls visit(j) for every point j in the cells at Chebyshev distance `shell` (in cells) from the cell of `p`:
+    // shell 0 is that cell, shell 1 the 26 around it. Returns false when the shell has no cell in the grid, and then
+    // neither has any larger one. A point in no shell up to s lies at least s h from p: p is in its cell, and the
+    // clamping of outliers into the boundary cells is the projection onto the box, which brings no two points
+    // further apart.
+    template <class Visit>
+    bool for_each_in_shell(const vec3& p, std::int64_t shell, Visit&& visit) const {
+        const auto c = cell_coords(p);
+        const auto low = [&](int d) { return std::max<std::int64_t>(c[d] - shell, 0); };
+        const auto high = [&](int d) { return std::min<std::int64_t>(c[d] + shell, dims_[d] - 1); };
+        const auto visit_row = [&](std::int64_t x_lo, std::int64_t x_hi, std::int64_t y, std::int64_t z) {
+            for (std::uint32_t k = start_[flat(x_lo, y, z)], e = start_[flat(x_hi, y, z) + 1]; k < e; ++k)
+                visit(order_[k]);
+        };
+        bool any = false;
+        for (std::int64_t z = low(2); z <= high(2); ++z)
+            for (std::int64_t y = low(1); y <= high(1); ++y) {
+                if (std::abs(z - c[2]) == shell || std::abs(y - c[1]) == shell) {
+                    visit_row(low(0), high(0), y, z);
+                    any = true;
+                    continue;
+                }
+                if (c[0] - shell >= 0) {
+                    visit_row(c[0] - shell, c[0] - shell, y, z);
+                    any = true;
+                }
+                if (shell > 0 && c[0] + shell < dims_[0]) {
+                    visit_row(c[0] + shell, c[0] + shell, y, z);
+                    any = true;
+                }
+            }
+        return any;
     }
 
     [[nodiscard]] double cell_size() const noexcept { return h_; }

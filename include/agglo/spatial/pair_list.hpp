@@ -20,8 +20,8 @@
 // accept i and j in either order.
 //
 // Cost: update() O(N) per step (the displacement check); a rebuild O(N + P) besides the cell sweep (counting sort by
-// i, insertion sort of each short row, linear merges), plus O(N) for each of the at most max_widened particles
-// whose allowance it widens; exclude/include O(log P) (amortised O(log E) for the set), and
+// i, insertion sort of each short row, linear merges), plus for each of the at most max_widened particles whose
+// allowance it widens a search of the cells around it (O(N) at worst, for one far from all others); exclude/include O(log P) (amortised O(log E) for the set), and
 // O(P) once at the next force evaluation after any of them, to list the non-excluded pairs for the force driver.
 // Particle indices and radii must stay fixed between builds: call rebuild() after changing either.
 #pragma once
@@ -91,7 +91,7 @@ public:
     // skin: extra reach beyond touching, m, > 0. Larger skins rebuild less often but hold more candidate pairs.
     explicit pair_list(double skin) : skin_(skin) { require_positive("skin", skin); }
 
-    // The most particles a rebuild widens the allowance of (each costs a pass over all particles), and how many
+    // The most particles a rebuild widens the allowance of (each costs a search of the cells around it), and how many
     // of its nearest particles each then lists besides those within the skin.
     static constexpr std::size_t max_widened = 64;
     static constexpr std::size_t widened_neighbours = 8;
@@ -285,8 +285,10 @@ private:
     // A widened particle's own skin s_i is its gap |x_i - x_j| - r_i - r_j to its (widened_neighbours + 1)-th
     // nearest particle (infinite with fewer others); the nearer ones that the skin left out become candidates (a
     // pair two widened particles both add is listed once, sort_candidates), and a_i = s_i / 2 where s_i exceeds
-    // the skin (skin/2 elsewhere). The nearest are
-    // kept in a heap of widened_neighbours + 1 in one pass over all particles; once it is full, a particle is
+    // the skin (skin/2 elsewhere). The nearest are kept in a heap of widened_neighbours + 1, offered shell by
+    // shell of cells outwards (cell_list::for_each_in_shell) until no particle beyond can be nearer than the
+    // heap's farthest, or in a pass over all particles for one so far out that its shells would hold more cells
+    // than there are particles; the heap ends with the gaps a pass over all leaves. Once it is full, a particle is
     // taken only if its squared distance is below (s + r_i + r_j)^2 for the heap's largest gap s, so that most
     // cost no square root. Every particle left out has a gap of at least s_i up to the rounding of the squares
     // (a relative 1e-16), and s_i is shortened by a relative 1e-9 for the allowance, so that the bound holds in
@@ -301,6 +303,9 @@ private:
         const auto nearer = [](const std::pair<double, std::uint32_t>& p, const std::pair<double, std::uint32_t>& q) {
             return p.first < q.first;
         };
+        double largest_radius = 0.0;
+        if (!widened_.empty())
+            for (std::size_t b = 0; b < n; ++b) largest_radius = std::max(largest_radius, static_cast<double>(radii[b]));
         for (const std::uint32_t a : widened_) {
             const double ra = radii[a];
             const vec3 xa = reference_[a];
@@ -316,22 +321,42 @@ private:
                 if (gaps_[widened_neighbours] < 2.0 * skin_) continue;
             }
             nearest_.clear();
-            for (std::size_t b = 0; b < n; ++b) {
-                if (b == a) continue;
+            const auto offer = [&](std::size_t b) {
+                if (b == a) return;
                 const double rb = radii[b];
                 const double distance2 = (xa - reference_[b]).squaredNorm();
                 if (nearest_.size() > widened_neighbours) {
                     const double reach = nearest_.front().first + ra + rb;
-                    if (reach < 0.0 || !(distance2 < reach * reach)) continue;
+                    if (reach < 0.0 || !(distance2 < reach * reach)) return;
                 }
                 const double gap = std::sqrt(distance2) - ra - rb;
                 if (nearest_.size() > widened_neighbours) {
-                    if (!(gap < nearest_.front().first)) continue;
+                    if (!(gap < nearest_.front().first)) return;
                     std::pop_heap(nearest_.begin(), nearest_.end(), nearer);
                     nearest_.pop_back();
                 }
                 nearest_.emplace_back(gap, static_cast<std::uint32_t>(b));
                 std::push_heap(nearest_.begin(), nearest_.end(), nearer);
+            };
+            // Shells of cells outwards, until no particle beyond them can be nearer than the farthest kept: the
+            // nearest and their gaps are those of a pass over all particles. A particle so far out that its shells
+            // would hold more cells than there are particles takes that pass.
+            bool found = false;
+            for (std::int64_t shell = 0; (2 * shell + 1) * (2 * shell + 1) * (2 * shell + 1) <= std::int64_t(n);
+                 ++shell) {
+                if (!cells_.for_each_in_shell(xa, shell, offer)) {
+                    found = true;
+                    break;
+                }
+                const double beyond = static_cast<double>(shell) * cells_.cell_size() - ra - largest_radius;
+                if (nearest_.size() > widened_neighbours && nearest_.front().first <= beyond) {
+                    found = true;
+                    break;
+                }
+            }
+            if (!found) {
+                nearest_.clear();
+                for (std::size_t b = 0; b < n; ++b) offer(b);
             }
             const double own = nearest_.size() > widened_neighbours ? nearest_.front().first
                                                                     : std::numeric_limits<double>::infinity();

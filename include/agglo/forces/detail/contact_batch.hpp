@@ -10,8 +10,8 @@
 // The driver gathers each pair's kinematics and stored spring into the batch (structure of arrays, in L1 cache),
 // calls contact_batch_kernel(), and adds the results in pair order as it adds the scalar law's. Laws with a sub-law
 // of another kind (the spring-dashpot rolling, a user's sub-law), several materials or a state without rotation take
-// the scalar path. Cost: per pair the scalar law's arithmetic (about five square roots and four divisions) at two,
-// four or eight pairs per instruction, and no branch.
+// the scalar path. Cost: per pair the scalar law's arithmetic and that of the branches it did not take (for the
+// full law eight square roots and eight divisions), at two, four or eight pairs per instruction, and no branch.
 #pragma once
 
 #include <cmath>
