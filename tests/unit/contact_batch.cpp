@@ -58,7 +58,8 @@ random_pair draw(agglo::rng& g) {
     // A spring in the previous contact plane, turned by up to 3 degrees, of up to about twice the stick limit.
     const vec3 tangent = n.cross(g.in_unit_ball()).normalized();
     const double spring_case = g.uniform();
-    c.spring = spring_case < 0.1 ? vec3(vec3::Zero()) : vec3(g.uniform(0.0, 3e-6) * (tangent + g.uniform(-0.05, 0.05) * n));
+    c.spring = spring_case < 0.1 ? vec3(vec3::Zero())
+                                 : vec3(g.uniform(0.0, 3e-6) * (tangent + g.uniform(-0.05, 0.05) * n));
     c.spring_energy = g.uniform(0.0, 1e-9);
     return c;
 }

@@ -21,8 +21,9 @@
 //
 // Cost: update() O(N) per step (the displacement check); a rebuild O(N + P) besides the cell sweep (counting sort by
 // i, insertion sort of each short row, linear merges), plus for each of the at most max_widened particles whose
-// allowance it widens a search of the cells around it (O(N) at worst, for one far from all others); exclude/include O(log P) (amortised O(log E) for the set), and
-// O(P) once at the next force evaluation after any of them, to list the non-excluded pairs for the force driver.
+// allowance it widens a search of the cells around it (O(N) at worst, for one far from all others);
+// exclude/include O(log P) (amortised O(log E) for the set), and O(P) once at the next force evaluation after any
+// of them, to list the non-excluded pairs for the force driver.
 // Particle indices and radii must stay fixed between builds: call rebuild() after changing either.
 #pragma once
 
@@ -91,8 +92,8 @@ public:
     // skin: extra reach beyond touching, m, > 0. Larger skins rebuild less often but hold more candidate pairs.
     explicit pair_list(double skin) : skin_(skin) { require_positive("skin", skin); }
 
-    // The most particles a rebuild widens the allowance of (each costs a search of the cells around it), and how many
-    // of its nearest particles each then lists besides those within the skin.
+    // The most particles a rebuild widens the allowance of (each costs a search of the cells around it), and how
+    // many of its nearest particles each then lists besides those within the skin.
     static constexpr std::size_t max_widened = 64;
     static constexpr std::size_t widened_neighbours = 8;
 
@@ -305,7 +306,8 @@ private:
         };
         double largest_radius = 0.0;
         if (!widened_.empty())
-            for (std::size_t b = 0; b < n; ++b) largest_radius = std::max(largest_radius, static_cast<double>(radii[b]));
+            for (std::size_t b = 0; b < n; ++b)
+                largest_radius = std::max(largest_radius, static_cast<double>(radii[b]));
         for (const std::uint32_t a : widened_) {
             const double ra = radii[a];
             const vec3 xa = reference_[a];
