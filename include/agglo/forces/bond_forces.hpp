@@ -37,6 +37,7 @@
 #include "agglo/core/error.hpp"
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
+#include "agglo/forces/detail/held_sums.hpp"
 
 namespace agglo {
 
@@ -151,36 +152,27 @@ template <class Positions, class Spins>
 }
 
 // The loads of bonds [begin, begin + m), evaluated into c, added to their particles in bond order. Bonds come
-// sorted by their first particle as generated, so the first particle's sums are held in registers while it stays
-// the same: added in memory, each bond's sum waits for the last one's store (2.7 % of a whole run). The sums are
-// the same, in the same order, since no bond's second particle is its first.
+// sorted by their first particle as generated, whose sums are held in registers while it stays the same
+// (detail/held_sums.hpp).
 template <class Forces, class Torques>
 [[gnu::always_inline]] inline void scatter_bond_chunk(const bond_state& bonds, Forces f, Torques torque,
                                                       std::size_t begin, std::size_t m, const bond_chunk& c) {
     if (m == 0) return;
     const auto& first = bond_state_access::i(bonds);
     const auto& second = bond_state_access::j(bonds);
-    std::size_t held = first[begin];
-    vec3 held_force = f[held], held_torque = torque[held];
+    held_sums<Forces, Torques> held(f, torque, first[begin]);
     for (std::size_t k = 0; k < m; ++k) {
-        const std::size_t a = first[begin + k], b = second[begin + k];
-        if (a != held) {
-            f[held] = held_force;
-            torque[held] = held_torque;
-            held = a;
-            held_force = f[a];
-            held_torque = torque[a];
-        }
+        const std::size_t b = second[begin + k];
+        held.hold(first[begin + k]);
         const vec3 force(c.v[0][k], c.v[1][k], c.v[2][k]);
         const vec3 arm(c.v[3][k], c.v[4][k], c.v[5][k]);
         const vec3 moment(c.v[6][k], c.v[7][k], c.v[8][k]);
-        held_force += force;
+        held.force() += force;
         f[b] -= force;
-        held_torque += arm + moment;
+        held.torque() += arm + moment;
         torque[b] += arm - moment;
     }
-    f[held] = held_force;
-    torque[held] = held_torque;
+    held.store();
 }
 
 template <RotationalState S, class BondLaw>

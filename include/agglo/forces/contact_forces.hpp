@@ -50,6 +50,7 @@
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/detail/contact_batch.hpp"
+#include "agglo/forces/detail/held_sums.hpp"
 #include "agglo/forces/midpoint_work.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/walls/plane_wall.hpp"
@@ -171,8 +172,7 @@ void book_separation(const History& h, contact_energy& e, const contact_options&
 // in blocks of contact_batch_size, each gathered and evaluated (on the pool's threads, when there are some), then
 // added in pair order on the calling thread: the forces and torques here, the rest by `add_records` from the
 // records the scalar law would have left. The pairs come sorted by their first particle, whose sums are held in
-// registers while it stays the same (added in memory, each pair's sum waits for the last one's store); no pair's
-// second particle is its first, so the sums are those of the scalar pass, in its order.
+// registers while it stays the same (detail/held_sums.hpp): the sums of the scalar pass, in its order.
 template <class S, class Law, class History, class AddRecords>
 void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs, const pair_properties& properties,
                             const contact_options& options, std::size_t touching_count,
@@ -240,22 +240,15 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
     auto torque = state.torques();
     const auto add_batch = [&](const contact_batch& b) {
         if (b.size == 0) return;
-        std::uint32_t held = list[touching[b.pair[0]]].i;
-        vec3 held_force = f[held], held_torque = torque[held];
+        held_sums<decltype(f), decltype(torque)> held(f, torque, list[touching[b.pair[0]]].i);
         for (std::size_t l = 0; l < b.size; ++l) {
             const std::uint32_t k = touching[b.pair[l]];
             const std::uint32_t i = list[k].i, j = list[k].j;
-            if (i != held) {
-                f[held] = held_force;
-                torque[held] = held_torque;
-                held = i;
-                held_force = f[i];
-                held_torque = torque[i];
-            }
+            held.hold(i);
             const vec3 force = column(b, C::force_x, l);
-            held_force += force;
+            held.force() += force;
             f[j] -= force;
-            held_torque += column(b, C::torque_i_x, l);
+            held.torque() += column(b, C::torque_i_x, l);
             torque[j] += column(b, C::torque_j_x, l);
             contact_kinematics kin;
             kin.normal = column(b, C::normal_x, l);
@@ -275,8 +268,7 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
             r.sliding = b.v[C::sliding][l] != 0.0;
             add_records(i, j, kin, r);
         }
-        f[held] = held_force;
-        torque[held] = held_torque;
+        held.store();
     };
     const std::size_t blocks = (touching_count + contact_batch_size - 1) / contact_batch_size;
     if (options.pool != nullptr && options.workspace != nullptr && options.pool->size() > 1 && blocks > 1) {
