@@ -18,7 +18,7 @@
 #include <utility>
 #include <vector>
 
-#if AGGLO_DETAIL_SIMD_DISPATCH && AGGLO_DETAIL_BOND_TRANSFER_AVX2
+#if AGGLO_DETAIL_SIMD_DISPATCH && AGGLO_DETAIL_AVX2_VEC3
 namespace {
 
 using pairs_type = std::vector<std::pair<std::size_t, std::size_t>>;

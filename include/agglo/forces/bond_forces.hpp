@@ -29,7 +29,6 @@
 #include <cstddef>
 #include <ranges>
 #include <span>
-#include <type_traits>
 #include <vector>
 
 #include "agglo/bonds/bond_chunk.hpp"
@@ -129,13 +128,6 @@ struct bond_state_access {
     }
 };
 
-// A view of particle vectors stored as contiguous vec3 (three doubles each), which the AVX2 passes read and write
-// directly (detail/bond_transfer_avx2.hpp).
-template <class View>
-concept contiguous_vec3s = std::ranges::contiguous_range<View> &&
-                           std::same_as<std::remove_cv_t<std::ranges::range_value_t<View>>, vec3> &&
-                           sizeof(vec3) == 3 * sizeof(double);
-
 // The kinematics of bonds [begin, begin + m) into c (see bond_chunk). The views are taken by value and both loops
 // always inlined, as the one loop they came from was: as calls taking references, a whole run was 8 % slower.
 template <class Positions, class Spins>
@@ -148,9 +140,9 @@ template <class Positions, class Spins>
         return invalid_parameter("state", static_cast<double>(particles), "more particles than the largest bonded index");
     };
     std::size_t gathered = 0;
-#if AGGLO_DETAIL_BOND_TRANSFER_AVX2
+#if AGGLO_DETAIL_AVX2_VEC3
     if constexpr (contiguous_vec3s<Positions> && contiguous_vec3s<Spins>) {
-        if (bond_transfer_avx2_runs()) {
+        if (avx2_runs()) {
             gathered = gather_bond_rows_avx2(first.data() + begin, second.data() + begin, std::ranges::data(x)->data(),
                                              std::ranges::data(w)->data(), particles, m, c);
             if (gathered > m) throw out_of_range();
@@ -181,9 +173,9 @@ template <class Forces, class Torques>
     if (m == 0) return;
     const auto& first = bond_state_access::i(bonds);
     const auto& second = bond_state_access::j(bonds);
-#if AGGLO_DETAIL_BOND_TRANSFER_AVX2
+#if AGGLO_DETAIL_AVX2_VEC3
     if constexpr (contiguous_vec3s<Forces> && contiguous_vec3s<Torques>) {
-        if (bond_transfer_avx2_runs()) {
+        if (avx2_runs()) {
             scatter_bond_rows_avx2(first.data() + begin, second.data() + begin, std::ranges::data(f)->data(),
                                    std::ranges::data(torque)->data(), std::ranges::size(f), m, c);
             return;

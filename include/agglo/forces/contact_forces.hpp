@@ -51,6 +51,7 @@
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/detail/contact_batch.hpp"
 #include "agglo/forces/detail/held_sums.hpp"
+#include "agglo/forces/detail/touch_test_avx2.hpp"
 #include "agglo/forces/midpoint_work.hpp"
 #include "agglo/spatial/pair_list.hpp"
 #include "agglo/walls/plane_wall.hpp"
@@ -326,14 +327,7 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
     // First pass: distances only, no branch on the outcome (touching or not is close to a coin toss in a dense
     // packing); the touching pairs' list indices are collected in list order.
     std::size_t touching_count = 0;
-    for (std::size_t a = 0; a < active.size(); ++a) {
-        const std::uint32_t i = active[a].i, j = active[a].j;
-        const vec3& xi = x[i];
-        const vec3& xj = x[j];
-        const double sx = xi[0] - xj[0], sy = xi[1] - xj[1], sz = xi[2] - xj[2];
-        const double distance2 = sx * sx + sy * sy + sz * sz;
-        const double touch = static_cast<double>(radius[i]) + static_cast<double>(radius[j]) + reach;
-        const bool in_touch = distance2 < touch * touch;
+    const auto visit = [&](std::size_t a, bool in_touch) AGGLO_DETAIL_INLINE_LAMBDA {
         const std::uint32_t k = list_index[a];
         touching[touching_count] = k;
         touching_count += in_touch ? 1 : 0;
@@ -345,6 +339,22 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
                 flags[k] = static_cast<std::uint8_t>(flags[k] & ~access::contact_flag);
             }
         }
+    };
+    std::size_t tested = 0;
+#if AGGLO_DETAIL_AVX2_VEC3
+    if constexpr (detail::contiguous_vec3s<decltype(x)> && detail::contiguous_doubles<decltype(radius)>)
+        if (detail::avx2_runs())
+            tested = detail::touch_test_avx2(active.data(), active.size(), std::ranges::data(x)->data(),
+                                             std::ranges::data(radius), n, reach, visit);
+#endif
+    for (std::size_t a = tested; a < active.size(); ++a) {
+        const std::uint32_t i = active[a].i, j = active[a].j;
+        const vec3& xi = x[i];
+        const vec3& xj = x[j];
+        const double sx = xi[0] - xj[0], sy = xi[1] - xj[1], sz = xi[2] - xj[2];
+        const double distance2 = sx * sx + sy * sy + sz * sz;
+        const double touch = static_cast<double>(radius[i]) + static_cast<double>(radius[j]) + reach;
+        visit(a, distance2 < touch * touch);
     }
 
     const std::span<const index_pair> list = pairs.pairs();

@@ -1,0 +1,118 @@
+// Particle vectors stored as contiguous vec3 (three doubles each), read and written in AVX2: a vector is one 256-bit
+// access, four of them are transposed into rows (structure of arrays) with seven shuffles and back. Used by the
+// bond driver's gather and scatter (forces/detail/bond_transfer_avx2.hpp) and the contact driver's touch test
+// (forces/detail/touch_test_avx2.hpp), which keep their scalar passes' bits.
+//
+// A 256-bit access to particle p also covers the x of particle p + 1: a load of it is never used, and
+// subtract_from_vec3 rewrites it with x - 0 = x (exact, for -0 too). The last particle's accesses must be the masked
+// ones, never beyond the arrays. Cost: none beyond the accesses.
+#pragma once
+
+#include <concepts>
+#include <cstddef>
+#include <ranges>
+#include <type_traits>
+
+#include "agglo/core/detail/simd_isa.hpp"
+#include "agglo/core/vec.hpp"
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define AGGLO_DETAIL_AVX2_VEC3 1
+#include <immintrin.h>
+#else
+#define AGGLO_DETAIL_AVX2_VEC3 0
+#endif
+
+namespace agglo::detail {
+
+// A view of particle vectors stored as contiguous vec3, which the AVX2 copies read and write directly.
+template <class View>
+concept contiguous_vec3s = std::ranges::contiguous_range<View> &&
+                           std::same_as<std::remove_cv_t<std::ranges::range_value_t<View>>, vec3> &&
+                           sizeof(vec3) == 3 * sizeof(double);
+
+// A view of contiguous doubles (radii, masses).
+template <class View>
+concept contiguous_doubles =
+    std::ranges::contiguous_range<View> && std::same_as<std::remove_cv_t<std::ranges::range_value_t<View>>, double>;
+
+#if AGGLO_DETAIL_AVX2_VEC3
+
+// Whether this process runs the AVX2 copies: always where the build targets AVX2, else where the processor has
+// it (and no test pinned a narrower copy, core/detail/simd_isa.hpp).
+[[nodiscard]] inline bool avx2_runs() noexcept {
+#if defined(__AVX2__)
+    return true;
+#else
+    return chosen_simd_isa() != simd_isa::build;
+#endif
+}
+
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256i lanes_of_a_vec3() noexcept {
+    return _mm256_setr_epi64x(-1, -1, -1, 0);
+}
+
+// The vector of particle p at lanes 0 to 2 of the result; lane 3 is not to be used.
+[[gnu::target("avx2"), gnu::always_inline]] inline __m256d load_vec3(const double* base, std::size_t p,
+                                                                     std::size_t particles) noexcept {
+    const double* at = base + 3 * p;
+    return p + 1 < particles ? _mm256_loadu_pd(at) : _mm256_maskload_pd(at, lanes_of_a_vec3());
+}
+
+// Stores lanes 0 to 2 of v as particle p's vector.
+[[gnu::target("avx2"), gnu::always_inline]] inline void store_vec3(double* base, std::size_t p, __m256d v) noexcept {
+    double* at = base + 3 * p;
+    _mm_storeu_pd(at, _mm256_castpd256_pd128(v));
+    _mm_store_sd(at + 2, _mm256_extractf128_pd(v, 1));
+}
+
+// Particle p's vector less lanes 0 to 2 of v, whose lane 3 must be +0: p + 1's x, which the access covers, is
+// rewritten with its own value, so the caller must be the array's only writer while it runs, and store any sums of
+// p + 1 it holds in registers afterwards.
+[[gnu::target("avx2"), gnu::always_inline]] inline void subtract_from_vec3(double* base, std::size_t p,
+                                                                           std::size_t particles, __m256d v) noexcept {
+    double* at = base + 3 * p;
+    if (p + 1 < particles) {
+        _mm256_storeu_pd(at, _mm256_sub_pd(_mm256_loadu_pd(at), v));
+    } else {
+        const __m256i lanes = lanes_of_a_vec3();
+        _mm256_maskstore_pd(at, lanes, _mm256_sub_pd(_mm256_maskload_pd(at, lanes), v));
+    }
+}
+
+// Rows 0 to 2 of the four vectors a, b, c, d: rows[r] = (a[r], b[r], c[r], d[r]).
+[[gnu::target("avx2"), gnu::always_inline]] inline void transpose_rows(__m256d a, __m256d b, __m256d c, __m256d d,
+                                                                       __m256d rows[3]) noexcept {
+    const __m256d ab_even = _mm256_unpacklo_pd(a, b), ab_odd = _mm256_unpackhi_pd(a, b);
+    const __m256d cd_even = _mm256_unpacklo_pd(c, d), cd_odd = _mm256_unpackhi_pd(c, d);
+    rows[0] = _mm256_permute2f128_pd(ab_even, cd_even, 0x20);
+    rows[1] = _mm256_permute2f128_pd(ab_odd, cd_odd, 0x20);
+    rows[2] = _mm256_permute2f128_pd(ab_even, cd_even, 0x31);
+}
+
+// The same rows written to row0[0..3], row1[0..3], row2[0..3].
+[[gnu::target("avx2"), gnu::always_inline]] inline void store_rows(__m256d a, __m256d b, __m256d c, __m256d d,
+                                                                   double* row0, double* row1, double* row2) noexcept {
+    __m256d rows[3];
+    transpose_rows(a, b, c, d, rows);
+    _mm256_storeu_pd(row0, rows[0]);
+    _mm256_storeu_pd(row1, rows[1]);
+    _mm256_storeu_pd(row2, rows[2]);
+}
+
+// The four vectors (row0[q], row1[q], row2[q], +0) for q = 0..3.
+[[gnu::target("avx2"), gnu::always_inline]] inline void load_columns(const double* row0, const double* row1,
+                                                                     const double* row2, __m256d out[4]) noexcept {
+    const __m256d a = _mm256_loadu_pd(row0), b = _mm256_loadu_pd(row1), c = _mm256_loadu_pd(row2);
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d ab_even = _mm256_unpacklo_pd(a, b), ab_odd = _mm256_unpackhi_pd(a, b);
+    const __m256d c_even = _mm256_unpacklo_pd(c, zero), c_odd = _mm256_unpackhi_pd(c, zero);
+    out[0] = _mm256_permute2f128_pd(ab_even, c_even, 0x20);
+    out[1] = _mm256_permute2f128_pd(ab_odd, c_odd, 0x20);
+    out[2] = _mm256_permute2f128_pd(ab_even, c_even, 0x31);
+    out[3] = _mm256_permute2f128_pd(ab_odd, c_odd, 0x31);
+}
+
+#endif
+
+}  // namespace agglo::detail
