@@ -50,6 +50,7 @@
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/detail/contact_batch.hpp"
+#include "agglo/forces/detail/contact_gather_avx2.hpp"
 #include "agglo/forces/detail/held_sums.hpp"
 #include "agglo/forces/detail/touch_test_avx2.hpp"
 #include "agglo/forces/midpoint_work.hpp"
@@ -190,41 +191,66 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
     const std::vector<std::uint32_t>& touching = access::touching(pairs);
     std::uint8_t* const flags = access::flags(pairs);
 
-    // The block's pairs that can move (two fixed particles are skipped, as the scalar pass skips them), their
-    // law, and their springs stored back.
+    // Touching pair t into the batch's next lane, unless both its particles are fixed (the scalar pass skips
+    // those too).
+    const auto gather_one = [&](std::size_t t, contact_batch& b) {
+        const std::uint32_t k = touching[t];
+        const std::uint32_t i = list[k].i, j = list[k].j;
+        const double inverse_mass_sum = static_cast<double>(inverse_mass[i]) + static_cast<double>(inverse_mass[j]);
+        if (inverse_mass_sum == 0.0) return;
+        const vec3 separation = x[i] - x[j];
+        if (!(separation.squaredNorm() > 0.0))
+            throw numerical_instability("accumulate_contact_forces: particles " + std::to_string(i) + " and " +
+                                        std::to_string(j) + " have coincident centres");
+        const vec3 velocity = vec3(v[i]) - vec3(v[j]);
+        const vec3& spin_i = w[i];
+        const vec3& spin_j = w[j];
+        const std::size_t l = b.size++;
+        for (int d = 0; d < 3; ++d) {
+            b.v[C::separation_x + d][l] = separation[d];
+            b.v[C::velocity_x + d][l] = velocity[d];
+            b.v[C::spin_i_x + d][l] = spin_i[d];
+            b.v[C::spin_j_x + d][l] = spin_j[d];
+        }
+        b.v[C::radius_i][l] = radius[i];
+        b.v[C::radius_j][l] = radius[j];
+        b.v[C::inverse_mass_sum][l] = inverse_mass_sum;
+        if constexpr (spring) {
+            const auto& h = pairs.history(k).tangential;
+            for (int d = 0; d < 3; ++d) b.v[C::spring_x + d][l] = h.displacement[d];
+            b.v[C::spring_energy_before][l] = h.energy;
+        }
+        if constexpr (Law::has_history) flags[k] = static_cast<std::uint8_t>(flags[k] | access::contact_flag);
+        b.pair[l] = static_cast<std::uint32_t>(t);
+    };
+    // The block's pairs gathered (four at a time in AVX2 where the arrays allow it), their law, and their springs
+    // stored back.
     const auto evaluate = [&](std::size_t block, contact_batch& b) {
         b.size = 0;
         const std::size_t end = std::min(touching_count, (block + 1) * contact_batch_size);
-        for (std::size_t t = block * contact_batch_size; t < end; ++t) {
-            const std::uint32_t k = touching[t];
-            const std::uint32_t i = list[k].i, j = list[k].j;
-            const double inverse_mass_sum =
-                static_cast<double>(inverse_mass[i]) + static_cast<double>(inverse_mass[j]);
-            if (inverse_mass_sum == 0.0) continue;
-            const vec3 separation = x[i] - x[j];
-            if (!(separation.squaredNorm() > 0.0))
-                throw numerical_instability("accumulate_contact_forces: particles " + std::to_string(i) + " and " +
-                                            std::to_string(j) + " have coincident centres");
-            const vec3 velocity = vec3(v[i]) - vec3(v[j]);
-            const vec3& spin_i = w[i];
-            const vec3& spin_j = w[j];
-            const std::size_t l = b.size++;
-            for (int d = 0; d < 3; ++d) {
-                b.v[C::separation_x + d][l] = separation[d];
-                b.v[C::velocity_x + d][l] = velocity[d];
-                b.v[C::spin_i_x + d][l] = spin_i[d];
-                b.v[C::spin_j_x + d][l] = spin_j[d];
+        std::size_t t = block * contact_batch_size;
+        while (t < end) {
+#if AGGLO_DETAIL_AVX2_VEC3
+            if constexpr (contiguous_vec3s<decltype(x)> && contiguous_vec3s<decltype(v)> &&
+                          contiguous_vec3s<decltype(w)> && contiguous_doubles<decltype(radius)> &&
+                          contiguous_doubles<decltype(inverse_mass)>) {
+                if (avx2_runs()) {
+                    const contact_gather_arrays arrays{std::ranges::data(x)->data(), std::ranges::data(v)->data(),
+                                                       std::ranges::data(w)->data(), std::ranges::data(radius),
+                                                       std::ranges::data(inverse_mass),
+                                                       static_cast<std::size_t>(std::ranges::size(x))};
+                    t = gather_contact_rows_avx2<spring>(
+                        touching.data(), list.data(), t, end, arrays, b,
+                        [&](auto k) AGGLO_DETAIL_INLINE_LAMBDA { return stored_spring(pairs.history(k).tangential); },
+                        [&](auto k) AGGLO_DETAIL_INLINE_LAMBDA {
+                            if constexpr (Law::has_history)
+                                flags[k] = static_cast<std::uint8_t>(flags[k] | access::contact_flag);
+                        });
+                    if (t == end) break;
+                }
             }
-            b.v[C::radius_i][l] = radius[i];
-            b.v[C::radius_j][l] = radius[j];
-            b.v[C::inverse_mass_sum][l] = inverse_mass_sum;
-            if constexpr (spring) {
-                const auto& h = pairs.history(k).tangential;
-                for (int d = 0; d < 3; ++d) b.v[C::spring_x + d][l] = h.displacement[d];
-                b.v[C::spring_energy_before][l] = h.energy;
-            }
-            if constexpr (Law::has_history) flags[k] = static_cast<std::uint8_t>(flags[k] | access::contact_flag);
-            b.pair[l] = static_cast<std::uint32_t>(t);
+#endif
+            gather_one(t++, b);
         }
         contact_batch_kernel(law, properties, options.dt, b);
         if constexpr (spring)

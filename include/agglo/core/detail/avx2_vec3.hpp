@@ -90,6 +90,17 @@ concept contiguous_doubles =
     rows[2] = _mm256_permute2f128_pd(ab_even, cd_even, 0x31);
 }
 
+// All four rows of a, b, c, d: rows[r] = (a[r], b[r], c[r], d[r]).
+[[gnu::target("avx2"), gnu::always_inline]] inline void transpose_rows4(__m256d a, __m256d b, __m256d c, __m256d d,
+                                                                        __m256d rows[4]) noexcept {
+    const __m256d ab_even = _mm256_unpacklo_pd(a, b), ab_odd = _mm256_unpackhi_pd(a, b);
+    const __m256d cd_even = _mm256_unpacklo_pd(c, d), cd_odd = _mm256_unpackhi_pd(c, d);
+    rows[0] = _mm256_permute2f128_pd(ab_even, cd_even, 0x20);
+    rows[1] = _mm256_permute2f128_pd(ab_odd, cd_odd, 0x20);
+    rows[2] = _mm256_permute2f128_pd(ab_even, cd_even, 0x31);
+    rows[3] = _mm256_permute2f128_pd(ab_odd, cd_odd, 0x31);
+}
+
 // The same rows written to row0[0..3], row1[0..3], row2[0..3].
 [[gnu::target("avx2"), gnu::always_inline]] inline void store_rows(__m256d a, __m256d b, __m256d c, __m256d d,
                                                                    double* row0, double* row1, double* row2) noexcept {
