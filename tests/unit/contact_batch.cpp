@@ -244,6 +244,7 @@ TEST_CASE("a run through the batch law equals the scalar path bit for bit, on on
     struct outcome {
         std::vector<vec3> positions, spins;
         std::vector<double> energies;  // each step's six terms: a sum over many steps would absorb an ulp
+        std::vector<double> dissipative;  // every 10th step's dissipative sums, per particle, and their energies
         agglo::contact_energy energy;
         std::size_t contacts = 0;
     };
@@ -271,6 +272,14 @@ TEST_CASE("a run through the batch law equals the scalar path bit for bit, on on
                     out.energies.push_back(term);
                 out.contacts += r.contacts;
             });
+            if (step % 10 == 0) {
+                for (const auto* field : {&dissipative.damping_force, &dissipative.damping_torque,
+                                          &dissipative.slip_force, &dissipative.slip_torque,
+                                          &dissipative.rolling_torque})
+                    for (const vec3& value : *field) out.dissipative.insert(out.dissipative.end(), value.begin(), value.end());
+                out.dissipative.push_back(dissipative.damping_energy_change);
+                out.dissipative.push_back(dissipative.slip_energy_change);
+            }
         }
         out.positions.assign(state.positions().begin(), state.positions().end());
         out.spins.assign(state.angular_velocities().begin(), state.angular_velocities().end());
@@ -287,6 +296,10 @@ TEST_CASE("a run through the batch law equals the scalar path bit for bit, on on
         CHECK(batched_run.positions == reference.positions);
         CHECK(batched_run.spins == reference.spins);
         CHECK(batched_run.energies == reference.energies);
+        // Bytes, so that a -0 where the scalar sums hold +0 shows.
+        REQUIRE(batched_run.dissipative.size() == reference.dissipative.size());
+        CHECK(std::memcmp(batched_run.dissipative.data(), reference.dissipative.data(),
+                          reference.dissipative.size() * sizeof(double)) == 0);
     }
 }
 #endif

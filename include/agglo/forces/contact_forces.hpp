@@ -49,6 +49,7 @@
 #include "agglo/core/materials.hpp"
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
+#include "agglo/forces/detail/contact_add_avx2.hpp"
 #include "agglo/forces/detail/contact_batch.hpp"
 #include "agglo/forces/detail/contact_gather_avx2.hpp"
 #include "agglo/forces/detail/held_sums.hpp"
@@ -173,11 +174,13 @@ void book_separation(const History& h, contact_energy& e, const contact_options&
 // The second pass of accumulate_contact_forces through the batch law (detail/contact_batch.hpp): the touching pairs
 // in blocks of contact_batch_size, each gathered and evaluated (on the pool's threads, when there are some), then
 // added in pair order on the calling thread: the forces and torques here, the rest by `add_records` from the
-// records the scalar law would have left. The pairs come sorted by their first particle, whose sums are held in
-// registers while it stays the same (detail/held_sums.hpp): the sums of the scalar pass, in its order.
+// records the scalar law would have left, or all of it into `out` and the dissipative sums in AVX2 where the arrays
+// allow it (detail/contact_gather_avx2.hpp and detail/contact_add_avx2.hpp take the gather and the additions). The
+// pairs come sorted by their first particle, whose sums are held in registers while it stays the same
+// (detail/held_sums.hpp): the sums of the scalar pass, in its order.
 template <class S, class Law, class History, class AddRecords>
 void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs, const pair_properties& properties,
-                            const contact_options& options, std::size_t touching_count,
+                            const contact_options& options, std::size_t touching_count, contact_forces_result& out,
                             const AddRecords& add_records) {
     using access = pair_list_access<History>;
     using C = contact_batch;
@@ -267,6 +270,17 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
     auto torque = state.torques();
     const auto add_batch = [&](const contact_batch& b) {
         if (b.size == 0) return;
+#if AGGLO_DETAIL_AVX2_VEC3
+        if constexpr (contiguous_vec3s<decltype(f)> && contiguous_vec3s<decltype(torque)>) {
+            if (avx2_runs()) {
+                add_contact_rows_avx2<spring>(b, touching.data(), list.data(), std::ranges::data(f)->data(),
+                                              std::ranges::data(torque)->data(),
+                                              static_cast<std::size_t>(std::ranges::size(f)), options.dissipative,
+                                              out.energy, out.contacts);
+                return;
+            }
+        }
+#endif
         held_sums<decltype(f), decltype(torque)> held(f, torque, list[touching[b.pair[0]]].i);
         for (std::size_t l = 0; l < b.size; ++l) {
             const std::uint32_t k = touching[b.pair[l]];
@@ -437,7 +451,7 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
     const std::size_t blocks = (touching_count + block - 1) / block;
     if constexpr (rotation && detail::has_contact_batch<Law>) {
         if (ids.empty()) {
-            detail::batched_contact_forces(state, law, pairs, uniform, options, touching_count, add_records);
+            detail::batched_contact_forces(state, law, pairs, uniform, options, touching_count, out, add_records);
             return out;
         }
     }

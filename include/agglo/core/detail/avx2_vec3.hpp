@@ -111,10 +111,16 @@ concept contiguous_doubles =
     _mm256_storeu_pd(row2, rows[2]);
 }
 
-// The four vectors (row0[q], row1[q], row2[q], +0) for q = 0..3.
-[[gnu::target("avx2"), gnu::always_inline]] inline void load_columns(const double* row0, const double* row1,
-                                                                     const double* row2, __m256d out[4]) noexcept {
-    const __m256d a = _mm256_loadu_pd(row0), b = _mm256_loadu_pd(row1), c = _mm256_loadu_pd(row2);
+// Particle p's vector plus lanes 0 to 2 of v, whose lane 3 must be +0 (subtract_from_vec3's conditions): p's
+// vector less v with its first three signs flipped, which is the sum exactly.
+[[gnu::target("avx2"), gnu::always_inline]] inline void add_to_vec3(double* base, std::size_t p, std::size_t particles,
+                                                                    __m256d v) noexcept {
+    subtract_from_vec3(base, p, particles, _mm256_xor_pd(v, _mm256_setr_pd(-0.0, -0.0, -0.0, 0.0)));
+}
+
+// The four vectors (a[q], b[q], c[q], +0) for q = 0..3 of the rows a, b, c.
+[[gnu::target("avx2"), gnu::always_inline]] inline void columns_of(__m256d a, __m256d b, __m256d c,
+                                                                   __m256d out[4]) noexcept {
     const __m256d zero = _mm256_setzero_pd();
     const __m256d ab_even = _mm256_unpacklo_pd(a, b), ab_odd = _mm256_unpackhi_pd(a, b);
     const __m256d c_even = _mm256_unpacklo_pd(c, zero), c_odd = _mm256_unpackhi_pd(c, zero);
@@ -122,6 +128,12 @@ concept contiguous_doubles =
     out[1] = _mm256_permute2f128_pd(ab_odd, c_odd, 0x20);
     out[2] = _mm256_permute2f128_pd(ab_even, c_even, 0x31);
     out[3] = _mm256_permute2f128_pd(ab_odd, c_odd, 0x31);
+}
+
+// The four vectors (row0[q], row1[q], row2[q], +0) for q = 0..3.
+[[gnu::target("avx2"), gnu::always_inline]] inline void load_columns(const double* row0, const double* row1,
+                                                                     const double* row2, __m256d out[4]) noexcept {
+    columns_of(_mm256_loadu_pd(row0), _mm256_loadu_pd(row1), _mm256_loadu_pd(row2), out);
 }
 
 #endif
