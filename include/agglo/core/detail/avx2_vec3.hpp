@@ -80,16 +80,6 @@ concept contiguous_doubles =
     }
 }
 
-// Rows 0 to 2 of the four vectors a, b, c, d: rows[r] = (a[r], b[r], c[r], d[r]).
-[[gnu::target("avx2"), gnu::always_inline]] inline void transpose_rows(__m256d a, __m256d b, __m256d c, __m256d d,
-                                                                       __m256d rows[3]) noexcept {
-    const __m256d ab_even = _mm256_unpacklo_pd(a, b), ab_odd = _mm256_unpackhi_pd(a, b);
-    const __m256d cd_even = _mm256_unpacklo_pd(c, d), cd_odd = _mm256_unpackhi_pd(c, d);
-    rows[0] = _mm256_permute2f128_pd(ab_even, cd_even, 0x20);
-    rows[1] = _mm256_permute2f128_pd(ab_odd, cd_odd, 0x20);
-    rows[2] = _mm256_permute2f128_pd(ab_even, cd_even, 0x31);
-}
-
 // All four rows of a, b, c, d: rows[r] = (a[r], b[r], c[r], d[r]).
 [[gnu::target("avx2"), gnu::always_inline]] inline void transpose_rows4(__m256d a, __m256d b, __m256d c, __m256d d,
                                                                         __m256d rows[4]) noexcept {
@@ -99,6 +89,14 @@ concept contiguous_doubles =
     rows[1] = _mm256_permute2f128_pd(ab_odd, cd_odd, 0x20);
     rows[2] = _mm256_permute2f128_pd(ab_even, cd_even, 0x31);
     rows[3] = _mm256_permute2f128_pd(ab_odd, cd_odd, 0x31);
+}
+
+// Rows 0 to 2 only (the fourth row's shuffle is left out by the compiler).
+[[gnu::target("avx2"), gnu::always_inline]] inline void transpose_rows(__m256d a, __m256d b, __m256d c, __m256d d,
+                                                                       __m256d rows[3]) noexcept {
+    __m256d all[4];
+    transpose_rows4(a, b, c, d, all);
+    rows[0] = all[0], rows[1] = all[1], rows[2] = all[2];
 }
 
 // The same rows written to row0[0..3], row1[0..3], row2[0..3].
@@ -121,13 +119,7 @@ concept contiguous_doubles =
 // The four vectors (a[q], b[q], c[q], +0) for q = 0..3 of the rows a, b, c.
 [[gnu::target("avx2"), gnu::always_inline]] inline void columns_of(__m256d a, __m256d b, __m256d c,
                                                                    __m256d out[4]) noexcept {
-    const __m256d zero = _mm256_setzero_pd();
-    const __m256d ab_even = _mm256_unpacklo_pd(a, b), ab_odd = _mm256_unpackhi_pd(a, b);
-    const __m256d c_even = _mm256_unpacklo_pd(c, zero), c_odd = _mm256_unpackhi_pd(c, zero);
-    out[0] = _mm256_permute2f128_pd(ab_even, c_even, 0x20);
-    out[1] = _mm256_permute2f128_pd(ab_odd, c_odd, 0x20);
-    out[2] = _mm256_permute2f128_pd(ab_even, c_even, 0x31);
-    out[3] = _mm256_permute2f128_pd(ab_odd, c_odd, 0x31);
+    transpose_rows4(a, b, c, _mm256_setzero_pd(), out);
 }
 
 // The four vectors (row0[q], row1[q], row2[q], +0) for q = 0..3.
@@ -135,6 +127,42 @@ concept contiguous_doubles =
                                                                      const double* row2, __m256d out[4]) noexcept {
     columns_of(_mm256_loadu_pd(row0), _mm256_loadu_pd(row1), _mm256_loadu_pd(row2), out);
 }
+
+// The force and torque sums of one particle held in registers while consecutive loads act on it first, as
+// detail/held_sums.hpp holds them for the scalar passes: the sums of adding in memory, in the same order, as long as
+// no load's second particle is the held one.
+class held_vec3_sums {
+public:
+    [[gnu::target("avx2"), gnu::always_inline]] held_vec3_sums(double* f, double* t, std::size_t particles,
+                                                               std::size_t first) noexcept
+        : f_(f), t_(t), particles_(particles), held_(first), force_(load_vec3(f, first, particles)),
+          torque_(load_vec3(t, first, particles)) {}
+
+    // Holds particle i's sums, storing the last one's back if i is another.
+    [[gnu::target("avx2"), gnu::always_inline]] void hold(std::size_t i) noexcept {
+        if (i == held_) return;
+        store();
+        held_ = i;
+        force_ = load_vec3(f_, i, particles_);
+        torque_ = load_vec3(t_, i, particles_);
+    }
+    [[gnu::target("avx2"), gnu::always_inline]] void add(__m256d force, __m256d torque) noexcept {
+        force_ = _mm256_add_pd(force_, force);
+        torque_ = _mm256_add_pd(torque_, torque);
+    }
+    // Stores the held sums back; call once the last load is added.
+    [[gnu::target("avx2"), gnu::always_inline]] void store() noexcept {
+        store_vec3(f_, held_, force_);
+        store_vec3(t_, held_, torque_);
+    }
+
+private:
+    double* f_;
+    double* t_;
+    std::size_t particles_;
+    std::size_t held_;
+    __m256d force_, torque_;
+};
 
 #endif
 

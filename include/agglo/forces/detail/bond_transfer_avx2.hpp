@@ -51,8 +51,7 @@ namespace agglo::detail {
                                                            double* f, double* torque, std::size_t particles,
                                                            std::size_t m, const bond_chunk& c) noexcept {
     if (m == 0) return;
-    std::size_t held = first[0];
-    __m256d held_force = load_vec3(f, held, particles), held_torque = load_vec3(torque, held, particles);
+    held_vec3_sums held(f, torque, particles, first[0]);
     for (std::size_t k = 0; k < m; k += 4) {
         // A chunk holds bond_chunk_size (a multiple of 4) rows, so the last group's rows exist; lanes past m are
         // not used.
@@ -62,22 +61,14 @@ namespace agglo::detail {
         load_columns(c.v[6] + k, c.v[7] + k, c.v[8] + k, moment);
         const std::size_t group = m - k < 4 ? m - k : 4;
         for (std::size_t q = 0; q < group; ++q) {
-            const std::size_t a = first[k + q], b = second[k + q];
-            if (a != held) {
-                store_vec3(f, held, held_force);
-                store_vec3(torque, held, held_torque);
-                held = a;
-                held_force = load_vec3(f, a, particles);
-                held_torque = load_vec3(torque, a, particles);
-            }
-            held_force = _mm256_add_pd(held_force, force[q]);
+            const std::size_t b = second[k + q];
+            held.hold(first[k + q]);
+            held.add(force[q], _mm256_add_pd(arm[q], moment[q]));
             subtract_from_vec3(f, b, particles, force[q]);
-            held_torque = _mm256_add_pd(held_torque, _mm256_add_pd(arm[q], moment[q]));
             subtract_from_vec3(torque, b, particles, _mm256_sub_pd(moment[q], arm[q]));
         }
     }
-    store_vec3(f, held, held_force);
-    store_vec3(torque, held, held_torque);
+    held.store();
 }
 
 #endif

@@ -30,8 +30,7 @@ template <bool Spring, class Energy>
                                                    Energy& energy, std::size_t& contacts) {
     using C = contact_batch;
     if (b.size == 0) return;
-    std::size_t held = list[touching[b.pair[0]]].i;
-    __m256d held_force = load_vec3(f, held, particles), held_torque = load_vec3(torque, held, particles);
+    held_vec3_sums held(f, torque, particles, list[touching[b.pair[0]]].i);
     for (std::size_t l0 = 0; l0 < b.size; l0 += 4) {
         // A batch holds contact_batch_size (a multiple of 4) lanes, so the last group's rows exist; lanes past
         // b.size are not used.
@@ -64,16 +63,9 @@ template <bool Spring, class Energy>
             const std::size_t l = l0 + q;
             const index_pair pair = list[touching[b.pair[l]]];
             const std::size_t i = pair.i, j = pair.j;
-            if (i != held) {
-                store_vec3(f, held, held_force);
-                store_vec3(torque, held, held_torque);
-                held = i;
-                held_force = load_vec3(f, i, particles);
-                held_torque = load_vec3(torque, i, particles);
-            }
-            held_force = _mm256_add_pd(held_force, force[q]);
+            held.hold(i);
+            held.add(force[q], torque_i[q]);
             subtract_from_vec3(f, j, particles, force[q]);
-            held_torque = _mm256_add_pd(held_torque, torque_i[q]);
             add_to_vec3(torque, j, particles, torque_j[q]);
             const double tangential_energy = b.v[C::spring_energy][l];
             if (dissipative != nullptr) {
@@ -103,8 +95,7 @@ template <bool Spring, class Energy>
             ++contacts;
         }
     }
-    store_vec3(f, held, held_force);
-    store_vec3(torque, held, held_torque);
+    held.store();
 }
 
 #endif
