@@ -1,17 +1,22 @@
 // Leapfrog's order and stability, and the time-step helpers: second-order convergence on a harmonic oscillator
 // (exact solution) and on an undamped Hertz impact (Richardson against a fine run), the stability limit
-// dt < 2 sqrt(m/k), and the Rayleigh time of the paper's glass spheres.
+// dt < 2 sqrt(m/k), the Rayleigh time of the paper's glass spheres, and the AVX2 kick and drift against the scalar
+// loop.
 #include <catch2/catch.hpp>
 
 #include <agglo/contact/presets.hpp>
 #include <agglo/core/particles.hpp>
+#include <agglo/core/random.hpp>
 #include <agglo/forces/contact_forces.hpp>
 #include <agglo/integrate/leapfrog.hpp>
 #include <agglo/integrate/timestep.hpp>
 #include <agglo/spatial/pair_list.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
+#include <optional>
+#include <vector>
 
 namespace {
 // x(T) of a unit-mass oscillator of stiffness k started at x = 1, v = 0, with `steps` steps over T.
@@ -104,3 +109,54 @@ TEST_CASE("time-step helpers: the paper's Rayleigh step, the bond time and the r
     CHECK_THROWS_AS(agglo::rayleigh_time(glass, -1.0), agglo::invalid_parameter);
     CHECK_THROWS_AS(agglo::critical_step(1.0, 0.0), agglo::invalid_parameter);
 }
+
+#if AGGLO_DETAIL_SIMD_DISPATCH && AGGLO_DETAIL_AVX2_VEC3
+TEST_CASE("the AVX2 kick and drift give the scalar loop's bytes, with and without rotation") {
+    if (agglo::detail::processor_simd_isa() == agglo::detail::simd_isa::build) {
+        WARN("this processor lacks AVX2: the leapfrog's AVX2 kick and drift are not compared");
+        return;
+    }
+    // 23 particles (five groups of four and a rest of three), one of them fixed, random forces and torques that
+    // depend on the positions, and a change of step on the way.
+    agglo::rng g(31);
+    agglo::sphere_packing spheres;
+    for (int k = 0; k < 23; ++k) spheres.push_back(1e-3 * g.in_unit_ball(), g.uniform(0.1e-3, 0.3e-3));
+    const auto run = [&]<bool Rotation>(std::optional<agglo::detail::simd_isa> isa) {
+        agglo::detail::pinned_simd_isa() = isa;
+        agglo::particle_state<Rotation> state(spheres, 2500.0);
+        for (auto& v : state.velocities()) v = 0.1 * g.in_unit_ball();
+        state.inverse_masses()[5] = 0.0;
+        agglo::leapfrog integrator(1e-6);
+        for (int step = 0; step < 50; ++step) {
+            if (step == 20) integrator.set_dt(0.7e-6);
+            integrator.step(state, [&](auto& s) {
+                for (std::size_t k = 0; k < s.size(); ++k) {
+                    s.forces()[k] = -1e-2 * s.positions()[k].cwiseProduct(agglo::vec3(1.0, 2.0, 3.0));
+                    if constexpr (Rotation) s.torques()[k] = 1e-9 * s.positions()[k].cross(agglo::vec3(0.3, -1.0, 2.0));
+                }
+            });
+        }
+        agglo::detail::pinned_simd_isa().reset();
+        std::vector<agglo::vec3> out(state.positions().begin(), state.positions().end());
+        out.insert(out.end(), state.velocities().begin(), state.velocities().end());
+        if constexpr (Rotation) out.insert(out.end(), state.angular_velocities().begin(), state.angular_velocities().end());
+        return out;
+    };
+    const auto same_bytes = [](const std::vector<agglo::vec3>& a, const std::vector<agglo::vec3>& b) {
+        return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(agglo::vec3)) == 0;
+    };
+    // The same random velocities for both runs of each kind: the generator restarts.
+    g = agglo::rng(32);
+    const auto rotating_scalar = run.template operator()<true>(agglo::detail::simd_isa::build);
+    g = agglo::rng(32);
+    const auto rotating_wide = run.template operator()<true>(std::nullopt);
+    CHECK(same_bytes(rotating_wide, rotating_scalar));
+    g = agglo::rng(33);
+    const auto sliding_scalar = run.template operator()<false>(agglo::detail::simd_isa::build);
+    g = agglo::rng(33);
+    const auto sliding_wide = run.template operator()<false>(std::nullopt);
+    CHECK(same_bytes(sliding_wide, sliding_scalar));
+    // The positions moved: the comparison is of a run, not of a state left alone.
+    CHECK(rotating_scalar.front() != spheres.centres[0]);
+}
+#endif

@@ -15,9 +15,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <ranges>
 
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/integrate/detail/leapfrog_avx2.hpp"
 
 namespace agglo {
 
@@ -75,13 +77,34 @@ public:
             auto w = state.angular_velocities();
             auto t = state.torques();
             auto inv_i = state.inverse_inertias();
-            for (std::size_t i = 0; i < n; ++i) {
+            std::size_t done = 0;
+#if AGGLO_DETAIL_AVX2_VEC3
+            if constexpr (detail::contiguous_vec3s<decltype(x)> && detail::contiguous_vec3s<decltype(v)> &&
+                          detail::contiguous_vec3s<decltype(f)> && detail::contiguous_vec3s<decltype(w)> &&
+                          detail::contiguous_vec3s<decltype(t)> && detail::contiguous_doubles<decltype(inv_m)> &&
+                          detail::contiguous_doubles<decltype(inv_i)>)
+                if (detail::avx2_runs())
+                    done = detail::kick_drift_avx2<true>(
+                        std::ranges::data(x)->data(), std::ranges::data(v)->data(), std::ranges::data(f)->data(),
+                        std::ranges::data(inv_m), std::ranges::data(w)->data(), std::ranges::data(t)->data(),
+                        std::ranges::data(inv_i), kick, dt_, n);
+#endif
+            for (std::size_t i = done; i < n; ++i) {
                 v[i] += (kick * inv_m[i]) * f[i];
                 x[i] += dt_ * v[i];
                 w[i] += (kick * inv_i[i]) * t[i];
             }
         } else {
-            for (std::size_t i = 0; i < n; ++i) {
+            std::size_t done = 0;
+#if AGGLO_DETAIL_AVX2_VEC3
+            if constexpr (detail::contiguous_vec3s<decltype(x)> && detail::contiguous_vec3s<decltype(v)> &&
+                          detail::contiguous_vec3s<decltype(f)> && detail::contiguous_doubles<decltype(inv_m)>)
+                if (detail::avx2_runs())
+                    done = detail::kick_drift_avx2<false>(std::ranges::data(x)->data(), std::ranges::data(v)->data(),
+                                                          std::ranges::data(f)->data(), std::ranges::data(inv_m),
+                                                          nullptr, nullptr, nullptr, kick, dt_, n);
+#endif
+            for (std::size_t i = done; i < n; ++i) {
                 v[i] += (kick * inv_m[i]) * f[i];
                 x[i] += dt_ * v[i];
             }
