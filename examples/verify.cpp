@@ -8,18 +8,26 @@
 #include <agglo/app/verification/figures.hpp>
 #include <agglo/app/verification/suite.hpp>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "common/cli.hpp"
 #include "common/compression_outputs.hpp"
+#include "common/cpus.hpp"
 
 namespace {
 
@@ -28,12 +36,16 @@ namespace ver = agglo::verification;
 struct compression_sweep {
     double mixing_ratio = 0.5;
     std::uint64_t seed = 1;
+    std::uint64_t workers = 1;  // compressions run at once, one thread each
     std::vector<ver::compression_setting> settings = ver::standard_compression_settings();
     std::vector<ver::compression_outcome> outcomes;
 };
 
 // One compression per setting, each kept in DIR/compression/LABEL as agglo-compress writes it; a setting whose
-// folder holds a finished run of the same agglomerate and setting is read back instead of run again.
+// folder holds a finished run of the same agglomerate and setting is read back instead of run again. The settings
+// still to run are taken in order by `workers` threads; each run is single-threaded and its results depend on its
+// setting alone, so the sweep's are the same for any worker count (their run times are not: runs beside each other
+// share the memory system).
 ver::check_report run_compression_sweep(compression_sweep& sweep, const std::filesystem::path& out, bool quiet) {
     agglo::agglomerate_params params;
     params.mixing_ratio = sweep.mixing_ratio;
@@ -42,8 +54,10 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
     base.stop_after_break = true;
     double volume = 0.0;
     for (double r : agglomerate.spheres.radii) volume += agglo::sphere_volume(r);
-    sweep.outcomes.clear();
-    for (const auto& setting : sweep.settings) {
+    std::vector<std::optional<ver::compression_outcome>> outcomes(sweep.settings.size());
+    std::vector<std::size_t> to_run;
+    for (std::size_t k = 0; k < sweep.settings.size(); ++k) {
+        const auto& setting = sweep.settings[k];
         const agglo::compression_params c = ver::apply_setting(base, setting);
         const std::filesystem::path dir = out / "compression" / setting.label;
         if (const auto kept = agglo::cli::read_compression_outcome(dir)) {
@@ -65,22 +79,51 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
                 throw agglo::error(dir.string() + " holds a run of another agglomerate or setting: remove it or "
                                    "choose another --out");
             if (!quiet) std::printf("compression %-8s kept from %s\n", setting.label.c_str(), dir.string().c_str());
-            sweep.outcomes.push_back(kept->outcome);
-            continue;
+            outcomes[k] = kept->outcome;
+        } else {
+            to_run.push_back(k);
         }
-        const auto start = std::chrono::steady_clock::now();
-        agglo::uniaxial_compression<> run(agglomerate.spheres, agglomerate.bonds, c);
-        run.run();
-        const double runtime = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::filesystem::create_directories(dir);
-        agglo::cli::write_compression_results(
-            run, dir, runtime,
-            {"hertz-mindlin, constant rolling torque (MUSEN)", "parallel", sweep.mixing_ratio, sweep.seed});
-        sweep.outcomes.push_back(ver::outcome_of(run, runtime));
-        if (!quiet)
-            std::printf("compression %-8s %.3g steps in %.1f s\n", setting.label.c_str(),
-                        static_cast<double>(run.steps()), runtime);
     }
+    std::atomic<std::size_t> next{0};
+    std::atomic<bool> failed{false};
+    std::exception_ptr first_error;
+    std::mutex lock;  // first_error and the progress lines
+    const auto work = [&] {
+        for (std::size_t n = next++; n < to_run.size() && !failed; n = next++) {
+            const std::size_t k = to_run[n];
+            const auto& setting = sweep.settings[k];
+            try {
+                const auto start = std::chrono::steady_clock::now();
+                agglo::uniaxial_compression<> run(agglomerate.spheres, agglomerate.bonds,
+                                                  ver::apply_setting(base, setting));
+                run.run();
+                const double runtime = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+                const std::filesystem::path dir = out / "compression" / setting.label;
+                std::filesystem::create_directories(dir);
+                agglo::cli::write_compression_results(
+                    run, dir, runtime,
+                    {"hertz-mindlin, constant rolling torque (MUSEN)", "parallel", sweep.mixing_ratio, sweep.seed});
+                outcomes[k] = ver::outcome_of(run, runtime);
+                const std::scoped_lock held(lock);
+                if (!quiet)
+                    std::printf("compression %-8s %.3g steps in %.1f s\n", setting.label.c_str(),
+                                static_cast<double>(run.steps()), runtime);
+            } catch (...) {
+                const std::scoped_lock held(lock);
+                if (!first_error) first_error = std::current_exception();
+                failed = true;
+            }
+        }
+    };
+    {
+        std::vector<std::jthread> threads;
+        const std::size_t extra = std::min<std::size_t>(sweep.workers, to_run.size());
+        for (std::size_t t = 1; t < extra; ++t) threads.emplace_back(work);
+        work();
+    }
+    if (first_error) std::rethrow_exception(first_error);
+    sweep.outcomes.clear();
+    for (auto& o : outcomes) sweep.outcomes.push_back(std::move(*o));
     return ver::compression_work_precision(sweep.settings, sweep.outcomes);
 }
 
@@ -198,9 +241,13 @@ int main(int argc, char** argv) {
     cli.option("--only", "GROUP",
                "run one group: chung_ooi, bonds, integrator, stability, stress, work_precision, compression", &only);
     cli.flag("--compression",
-             "also the compression sweep: one paper agglomerate at 11 settings of time step, wall speed and density "
-             "(an hour on one core; each finished run is kept in DIR/compression and not run again)",
+             "also the compression sweep: one paper agglomerate at 15 settings of time step, wall speed, density and "
+             "step rule (about 40 min on one core; each finished run is kept in DIR/compression and not run again)",
              &compression);
+    cli.option("--compression-workers", "N",
+               "compressions of the sweep run at once, one thread each, [1, the CPUs this process may use]; the "
+               "results do not depend on it",
+               &sweep.workers);
     cli.option("--compression-mixing-ratio", "A", "mixing ratio of the swept agglomerate, [0, 1]", &sweep.mixing_ratio);
     cli.option("--compression-seed", "N", "seed of the swept agglomerate", &sweep.seed);
     cli.option("--steps-per-contact", "N", "Chung & Ooi: contact time / dt, >= 20", &options.steps_per_contact);
@@ -213,6 +260,8 @@ int main(int argc, char** argv) {
         if (options.energy_steps < 20)
             throw agglo::invalid_parameter("energy-steps", static_cast<double>(options.energy_steps), "[20, inf)");
         agglo::require_closed("compression-mixing-ratio", sweep.mixing_ratio, 0.0, 1.0);
+        agglo::require_closed("compression-workers", static_cast<double>(sweep.workers), 1.0,
+                              agglo::cli::cpu_count(agglo::cli::usable_cpus()));
         std::vector<ver::check_group> groups = ver::standard_check_groups();
         groups.push_back({"compression",
                           "run time against error of a paper agglomerate's compression (time step, wall speed, "

@@ -1,0 +1,440 @@
+// The spatial decomposition that issue 16's one-compression-on-all-cores goal needs, measured on bonds and the
+// leapfrog before it is built into bonded_dem (experiments/bonded_dem.hpp): does a second thread pay on this machine
+// when each thread owns its particles from step to step? The threaded bond driver of forces/bond_forces.hpp, whose
+// every step moves the whole state between the cores, does not (docs/benchmarks.md, "Threads").
+//
+// Each of T threads owns the particles of one slab along the scene's longest axis (equal counts) and keeps its own
+// particle_state of those and of their ghosts (the other slabs' particles bonded to them), and its own bond_state of
+// every bond with an owned end, in the global order. A step is, on every thread at once: the leapfrog step of its
+// state with its bonds (the bonds across a slab border are evaluated on both sides), the positions and spins of its
+// particles that are ghosts elsewhere (all the bond law reads) written to a compact export buffer, a barrier, and
+// the ghosts read from their owners' buffers. The buffers alternate from step to step, so that one barrier a step
+// suffices, and no thread ever reads another's particle arrays: reading the ghosts straight from them, tried first,
+// made every owner's next drift wait for the lines the reader had taken (1.06 times the serial speed instead of
+// 1.9 without any copy). An owned
+// particle's loads are then added in the global bond order restricted to its bonds, which is the serial driver's
+// order, so every owned particle's position, velocity and spin equals the serial run's bit for bit; the program
+// checks that after the timed steps and fails otherwise.
+//
+// Scenes: the peers' agglomerate425 (2315 spheres, 6471 bonds; bench_bonds's workload, its file or its fallback) or
+// with --lattice N a cubic lattice of N^3 spheres bonded to their face neighbours (N = 47: 1.04e5 spheres, for the
+// scaling with size). Prints ns per bond-step and particle-steps per second of the serial driver (the reference) and
+// of the decomposition at 1 to --threads threads (default: the processors, at most 4; --smoke: 3), the ghosts and
+// the border bonds and the speed-up; the minimum over the repeats, also written to DIR/bench_decomposition.csv. Cost: O(bonds + particles) per step, split over the threads.
+//
+// usage: bench_decomposition [--smoke] [--out DIR] [--data PREFIX] [--lattice N] [--threads T] [--steps N]
+//                            [--repeats N]
+#include <agglo/bonds/bond_state.hpp>
+#include <agglo/bonds/solid_bond.hpp>
+#include <agglo/core/particles.hpp>
+#include <agglo/core/random.hpp>
+#include <agglo/core/thread_pool.hpp>
+#include <agglo/forces/bond_forces.hpp>
+#include <agglo/integrate/leapfrog.hpp>
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <numeric>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace {
+
+struct options {
+    bool smoke = false;
+    std::string out;
+    std::string data = "/work/shared/peers/common/agglomerate425";
+    int lattice = 0;
+    int threads = 0;  // 0: the hardware's, at most 4
+    int steps = 2000;
+    int repeats = 5;
+};
+
+struct workload {
+    agglo::sphere_packing spheres;
+    std::vector<std::pair<std::size_t, std::size_t>> pairs;
+    std::string source;
+};
+
+workload cubic_lattice(int side) {
+    workload w;
+    const double spacing = 0.55e-3;  // m, 0.25 mm spheres 0.05 mm apart: bonded, not touching
+    const auto index = [&](int a, int b, int c) { return static_cast<std::size_t>((a * side + b) * side + c); };
+    for (int a = 0; a < side; ++a)
+        for (int b = 0; b < side; ++b)
+            for (int c = 0; c < side; ++c) {
+                w.spheres.push_back(spacing * agglo::vec3(a, b, c), 0.25e-3);
+                if (a > 0) w.pairs.emplace_back(index(a - 1, b, c), index(a, b, c));
+                if (b > 0) w.pairs.emplace_back(index(a, b - 1, c), index(a, b, c));
+                if (c > 0) w.pairs.emplace_back(index(a, b, c - 1), index(a, b, c));
+            }
+    w.source = fmt::format("cubic lattice of {}^3", side);
+    return w;
+}
+
+workload load(const options& opt) {
+    if (opt.lattice > 0) return cubic_lattice(opt.lattice);
+    workload w;
+    std::ifstream particles(opt.data + ".txt"), bonds(opt.data + ".bonds.txt");
+    if (particles && bonds) {
+        double x, y, z, r;
+        while (particles >> x >> y >> z >> r) w.spheres.push_back(agglo::vec3(x, y, z), r);
+        std::size_t i, j;
+        while (bonds >> i >> j) w.pairs.emplace_back(i, j);
+        w.source = opt.data;
+        return w;
+    }
+    w = cubic_lattice(13);
+    w.source += " (" + opt.data + ".txt/.bonds.txt not readable)";
+    return w;
+}
+
+// 10 % of the Rayleigh time of 0.25 mm glass spheres, s.
+double rayleigh_dt() {
+    const double density = 2500.0, youngs = 6e10, poisson = 0.21, radius = 0.25e-3;
+    const double shear = youngs / (2.0 * (1.0 + poisson));
+    return 0.1 * std::numbers::pi * radius * std::sqrt(density / shear) / (0.1631 * poisson + 0.8766);
+}
+
+constexpr double density = 2500.0;  // kg/m^3
+constexpr double bond_radius_factor = 0.4;
+
+// The initial state: small random velocities and spins, so that every bond is loaded and none breaks.
+agglo::particle_state<true> initial_state(const workload& w) {
+    agglo::particle_state<true> state(w.spheres, density);
+    agglo::rng g(2024);
+    for (std::size_t k = 0; k < state.size(); ++k) {
+        state.velocities()[k] = 1e-3 * g.in_unit_ball();         // m/s
+        state.angular_velocities()[k] = 4.0 * g.in_unit_ball();  // rad/s, ~ v / r
+    }
+    return state;
+}
+
+// Waits until all `count` threads have arrived; spins, since a step is tens of microseconds.
+class spin_barrier {
+public:
+    explicit spin_barrier(unsigned count) : count_(count) {}
+    void wait() {
+        const unsigned generation = generation_.load(std::memory_order_acquire);
+        if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == count_) {
+            arrived_.store(0, std::memory_order_relaxed);
+            generation_.fetch_add(1, std::memory_order_release);
+            return;
+        }
+        // Yielding after a while keeps more threads than processors (a smoke run on a small machine) from
+        // spinning away each other's time slices.
+        for (std::size_t polls = 0; generation_.load(std::memory_order_acquire) == generation; ++polls)
+            if (polls < 100000) agglo::detail::spin_pause();
+            else std::this_thread::yield();
+    }
+
+private:
+    unsigned count_;
+    std::atomic<unsigned> arrived_{0};
+    std::atomic<unsigned> generation_{0};
+};
+
+struct ghost {
+    std::size_t local;   // its index in this block's state
+    std::size_t owner;   // the block that owns it
+    std::size_t offset;  // where its six doubles start in the owner's export buffer
+};
+
+// Doubles on cache lines of their own, so that a buffer one thread writes shares no line with anything else.
+class line_buffer {
+public:
+    void resize(std::size_t n) {
+        storage_.assign(n + 2 * pad, 0.0);
+        auto address = reinterpret_cast<std::uintptr_t>(storage_.data()) + pad * sizeof(double);
+        begin_ = storage_.data() + pad + (64 - address % 64) % 64 / sizeof(double);
+    }
+    double* data() noexcept { return begin_; }
+    const double* data() const noexcept { return begin_; }
+
+private:
+    static constexpr std::size_t pad = 16;  // two lines: one to align the start, one after the end
+    std::vector<double> storage_;
+    double* begin_ = nullptr;
+};
+
+// One thread's share: its owned particles and their ghosts (local indices in increasing global order), the bonds
+// with an owned end in the global order, its own integrator, and the two export buffers of its particles that are
+// ghosts elsewhere.
+struct block {
+    std::vector<std::size_t> global;  // local index -> global index
+    std::vector<ghost> ghosts;        // sorted by owner and offset: each owner's buffer is read forwards
+    std::vector<std::size_t> exported;  // local indices of its particles that are ghosts elsewhere
+    line_buffer exports[2];
+    std::size_t owned = 0;
+    std::size_t border_bonds = 0;  // bonds with one end a ghost: evaluated on both sides
+    agglo::particle_state<true> state;
+    agglo::bond_state bonds;
+    agglo::leapfrog integrator{1.0};
+};
+
+// Slabs of equal particle counts along the longest axis of the bounding box.
+std::vector<std::size_t> slab_owners(const agglo::sphere_packing& spheres, std::size_t blocks) {
+    const std::size_t n = spheres.size();
+    agglo::vec3 lo = spheres.centres.front(), hi = lo;
+    for (const agglo::vec3& c : spheres.centres) {
+        lo = lo.cwiseMin(c);
+        hi = hi.cwiseMax(c);
+    }
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return spheres.centres[a][axis] < spheres.centres[b][axis]; });
+    std::vector<std::size_t> owner(n);
+    for (std::size_t rank = 0; rank < n; ++rank) owner[order[rank]] = rank * blocks / n;
+    return owner;
+}
+
+std::vector<block> decompose(const workload& w, const agglo::particle_state<true>& initial, std::size_t count,
+                             double dt) {
+    const std::size_t n = w.spheres.size();
+    const std::vector<std::size_t> owner = slab_owners(w.spheres, count);
+    std::vector<block> blocks(count);
+    std::vector<std::vector<std::size_t>> local_of(count, std::vector<std::size_t>(n, n));
+    for (std::size_t t = 0; t < count; ++t) {
+        std::vector<unsigned char> needed(n, 0);
+        for (std::size_t p = 0; p < n; ++p) needed[p] = owner[p] == t ? 1 : 0;
+        for (const auto& [i, j] : w.pairs)
+            if (owner[i] == t || owner[j] == t) needed[i] = needed[j] = 1;
+        block& b = blocks[t];
+        agglo::sphere_packing local;
+        for (std::size_t p = 0; p < n; ++p)
+            if (needed[p] != 0) {
+                local_of[t][p] = b.global.size();
+                b.global.push_back(p);
+                local.push_back(w.spheres.centres[p], w.spheres.radii[p]);
+                b.owned += owner[p] == t ? 1 : 0;
+            }
+        std::vector<std::pair<std::size_t, std::size_t>> pairs;
+        for (const auto& [i, j] : w.pairs)
+            if (owner[i] == t || owner[j] == t) {
+                pairs.emplace_back(local_of[t][i], local_of[t][j]);
+                b.border_bonds += owner[i] != owner[j] ? 1 : 0;
+            }
+        b.state = agglo::particle_state<true>(local, density);
+        for (std::size_t k = 0; k < b.global.size(); ++k) {
+            b.state.velocities()[k] = initial.velocities()[b.global[k]];
+            b.state.angular_velocities()[k] = initial.angular_velocities()[b.global[k]];
+        }
+        b.bonds = agglo::bond_state(local, pairs, bond_radius_factor);
+        b.integrator = agglo::leapfrog(dt);
+    }
+    // A particle is exported once, whichever blocks hold it as a ghost.
+    std::vector<std::size_t> export_offset(n, n);
+    for (std::size_t t = 0; t < count; ++t)
+        for (const std::size_t p : blocks[t].global)
+            if (owner[p] != t && export_offset[p] == n) {
+                block& o = blocks[owner[p]];
+                export_offset[p] = 6 * o.exported.size();
+                o.exported.push_back(local_of[owner[p]][p]);
+            }
+    for (std::size_t t = 0; t < count; ++t) {
+        block& b = blocks[t];
+        for (std::size_t k = 0; k < b.global.size(); ++k) {
+            const std::size_t p = b.global[k];
+            if (owner[p] != t) b.ghosts.push_back({k, owner[p], export_offset[p]});
+        }
+        std::sort(b.ghosts.begin(), b.ghosts.end(), [](const ghost& a, const ghost& c) {
+            return std::pair(a.owner, a.offset) < std::pair(c.owner, c.offset);
+        });
+        for (line_buffer& e : b.exports) e.resize(6 * b.exported.size());
+    }
+    return blocks;
+}
+
+template <class Law>
+void step_block(std::vector<block>& blocks, std::size_t t, const Law& law, spin_barrier& barrier, int step) {
+    block& b = blocks[t];
+    b.integrator.step(b.state, [&](agglo::particle_state<true>& s) {
+        agglo::accumulate_bond_forces(s, b.bonds, law, b.integrator.time(), b.integrator.dt());
+    });
+    const auto x = b.state.positions();
+    const auto w = b.state.angular_velocities();
+    const int parity = step % 2;
+    double* out = b.exports[parity].data();
+    for (const std::size_t k : b.exported) {
+        for (int d = 0; d < 3; ++d) out[d] = x[k][d];
+        for (int d = 0; d < 3; ++d) out[3 + d] = w[k][d];
+        out += 6;
+    }
+    barrier.wait();
+    for (const ghost& g : b.ghosts) {
+        const double* in = blocks[g.owner].exports[parity].data() + g.offset;
+        for (int d = 0; d < 3; ++d) x[g.local][d] = in[d];
+        for (int d = 0; d < 3; ++d) w[g.local][d] = in[3 + d];
+    }
+}
+
+bool same_bits(const agglo::vec3& a, const agglo::vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
+
+int count_option(const std::string& name, const std::string& text, int lo, int hi) {
+    int n = 0;
+    const auto [end, problem] = std::from_chars(text.data(), text.data() + text.size(), n);
+    if (problem != std::errc() || end != text.data() + text.size() || n < lo || n > hi) {
+        fmt::print(stderr, "bench_decomposition: {} = {} is invalid; valid range: [{}, {}]\n", name, text, lo, hi);
+        std::exit(2);
+    }
+    return n;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    options opt;
+    const char* const usage =
+        "usage: bench_decomposition [--smoke] [--out DIR] [--data PREFIX] [--lattice N] [--threads T] [--steps N] "
+        "[--repeats N]";
+    for (int k = 1; k < argc; ++k) {
+        const std::string arg = argv[k];
+        const auto value = [&]() -> std::string {
+            if (k + 1 >= argc) {
+                fmt::print(stderr, "bench_decomposition: {} needs a value\n", arg);
+                std::exit(2);
+            }
+            return argv[++k];
+        };
+        if (arg == "--smoke") opt.smoke = true;
+        else if (arg == "--out") opt.out = value();
+        else if (arg == "--data") opt.data = value();
+        else if (arg == "--lattice") opt.lattice = count_option(arg, value(), 2, 200);
+        else if (arg == "--threads") opt.threads = count_option(arg, value(), 1, 1024);
+        else if (arg == "--steps") opt.steps = count_option(arg, value(), 1, 1000000000);
+        else if (arg == "--repeats") opt.repeats = count_option(arg, value(), 1, 1000);
+        else if (arg == "--help") {
+            fmt::print("{}\n", usage);
+            return 0;
+        } else {
+            fmt::print(stderr, "bench_decomposition: unknown option '{}'\n{}\n", arg, usage);
+            return 2;
+        }
+    }
+    // The smoke run checks the bits of a slab between two others too.
+    if (opt.smoke) {
+        opt.steps = 50;
+        opt.repeats = 1;
+        if (opt.threads == 0) opt.threads = 3;
+    }
+    const int max_threads =
+        opt.threads > 0 ? opt.threads : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 4);
+
+    try {
+        const workload w = load(opt);
+        const agglo::particle_state<true> initial = initial_state(w);
+        const agglo::solid_bond law({.youngs_modulus = 4e8, .poisson_ratio = 0.3, .tensile_strength = 5e7,
+                                     .shear_strength = 5e7});
+        const double dt = rayleigh_dt();
+        const std::size_t n = w.spheres.size();
+        fmt::print("bench_decomposition: {} particles, {} bonds from {}; dt = {:.4g} s, {} steps x {} repeats\n", n,
+                   w.pairs.size(), w.source, dt, opt.steps, opt.repeats);
+        using clock = std::chrono::steady_clock;
+        const double bond_steps = static_cast<double>(w.pairs.size()) * opt.steps;
+        const double particle_steps = static_cast<double>(n) * opt.steps;
+
+        // The reference: the serial driver and leapfrog on the whole state.
+        agglo::particle_state<true> serial = initial;
+        double serial_best = 1e300;
+        {
+            agglo::bond_state bonds(w.spheres, w.pairs, bond_radius_factor);
+            agglo::leapfrog integrator(dt);
+            for (int r = 0; r < opt.repeats; ++r) {
+                const auto start = clock::now();
+                for (int s = 0; s < opt.steps; ++s)
+                    integrator.step(serial, [&](agglo::particle_state<true>& st) {
+                        agglo::accumulate_bond_forces(st, bonds, law, integrator.time(), integrator.dt());
+                    });
+                serial_best = std::min(serial_best, std::chrono::duration<double>(clock::now() - start).count());
+            }
+            if (bonds.broken() != 0) throw agglo::error("a bond broke: the workload is to load them only");
+        }
+        fmt::print("{:<22} {:>8} {:>8} {:>12} {:>12} {:>10}\n", "run", "ghosts", "border", "ns/bond-step",
+                   "p-steps/s", "speed-up");
+        fmt::print("{:<22} {:>8} {:>8} {:12.3f} {:12.4g} {:>10}\n", "serial driver", 0, 0, 1e9 * serial_best / bond_steps,
+                   particle_steps / serial_best, "1");
+        struct row {
+            int threads;
+            std::size_t ghosts, border;
+            double seconds;
+        };
+        std::vector<row> rows;
+        bool all_same = true;
+        for (int threads = 1; threads <= max_threads; ++threads) {
+            const auto count = static_cast<std::size_t>(threads);
+            std::vector<block> blocks = decompose(w, initial, count, dt);
+            spin_barrier barrier(static_cast<unsigned>(threads));
+            double best = 1e300;
+            for (int r = 0; r < opt.repeats; ++r) {
+                const auto start = clock::now();
+                {
+                    std::vector<std::jthread> workers;
+                    for (std::size_t t = 1; t < count; ++t)
+                        workers.emplace_back([&, t] {
+                            for (int s = 0; s < opt.steps; ++s) step_block(blocks, t, law, barrier, r * opt.steps + s);
+                        });
+                    for (int s = 0; s < opt.steps; ++s) step_block(blocks, 0, law, barrier, r * opt.steps + s);
+                }
+                best = std::min(best, std::chrono::duration<double>(clock::now() - start).count());
+            }
+            std::size_t ghosts = 0, border = 0;
+            for (const block& b : blocks) {
+                ghosts += b.ghosts.size();
+                border += b.border_bonds;
+                std::vector<unsigned char> is_ghost(b.global.size(), 0);
+                for (const ghost& g : b.ghosts) is_ghost[g.local] = 1;
+                for (std::size_t k = 0; k < b.global.size(); ++k) {
+                    const std::size_t p = b.global[k];
+                    if (is_ghost[k] != 0) continue;
+                    all_same = all_same && same_bits(b.state.positions()[k], serial.positions()[p]) &&
+                               same_bits(b.state.velocities()[k], serial.velocities()[p]) &&
+                               same_bits(b.state.angular_velocities()[k], serial.angular_velocities()[p]);
+                }
+                if (b.bonds.broken() != 0) throw agglo::error("a bond broke: the workload is to load them only");
+            }
+            rows.push_back({threads, ghosts, border / 2, best});
+            fmt::print("{:<22} {:>8} {:>8} {:12.3f} {:12.4g} {:10.3f}\n", fmt::format("decomposed, {} thread{}", threads,
+                                                                                     threads > 1 ? "s" : ""),
+                       ghosts, border / 2, 1e9 * best / bond_steps, particle_steps / best, serial_best / best);
+        }
+        fmt::print("owned particles equal to the serial run's, bit for bit: {}\n", all_same ? "yes" : "NO");
+
+        if (!opt.out.empty()) {
+            std::filesystem::create_directories(opt.out);
+            const std::filesystem::path file = std::filesystem::path(opt.out) / "bench_decomposition.csv";
+            const std::filesystem::path part = file.string() + ".part";
+            {
+                std::ofstream csv(part);
+                csv << "run,threads,particles,bonds,steps,ghosts,border_bonds,s_min,ns_per_bond_step,"
+                       "particle_steps_per_s,speed_up\n";
+                csv << fmt::format("serial,1,{},{},{},0,0,{:.6g},{:.4f},{:.6g},1\n", n, w.pairs.size(), opt.steps,
+                                   serial_best, 1e9 * serial_best / bond_steps, particle_steps / serial_best);
+                for (const row& r : rows)
+                    csv << fmt::format("decomposed,{},{},{},{},{},{},{:.6g},{:.4f},{:.6g},{:.4f}\n", r.threads, n,
+                                       w.pairs.size(), opt.steps, r.ghosts, r.border, r.seconds,
+                                       1e9 * r.seconds / bond_steps, particle_steps / r.seconds,
+                                       serial_best / r.seconds);
+            }
+            std::filesystem::rename(part, file);
+        }
+        return all_same ? 0 : 1;
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "bench_decomposition: {}\n", e.what());
+        return 1;
+    }
+}
