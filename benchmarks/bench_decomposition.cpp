@@ -26,11 +26,15 @@
 //                            [--repeats N]
 #include <agglo/bonds/bond_state.hpp>
 #include <agglo/bonds/solid_bond.hpp>
+#include <agglo/contact/presets.hpp>
+#include <agglo/core/materials.hpp>
 #include <agglo/core/particles.hpp>
 #include <agglo/core/random.hpp>
 #include <agglo/core/thread_pool.hpp>
 #include <agglo/forces/bond_forces.hpp>
+#include <agglo/forces/contact_forces.hpp>
 #include <agglo/integrate/leapfrog.hpp>
+#include <agglo/spatial/pair_list.hpp>
 
 #include <fmt/core.h>
 
@@ -57,6 +61,8 @@ struct options {
     std::string out;
     std::string data = "/work/shared/peers/common/agglomerate425";
     int lattice = 0;
+    bool contacts = false;
+    double skin = 1.25e-4;  // m, the peers' decks' (with --contacts)
     int threads = 0;  // 0: the hardware's, at most 4
     int steps = 2000;
     int repeats = 5;
@@ -111,7 +117,29 @@ double rayleigh_dt() {
 constexpr double density = 2500.0;  // kg/m^3
 constexpr double bond_radius_factor = 0.4;
 
-// The initial state: small random velocities and spins, so that every bond is loaded and none breaks.
+// The contact law with --contacts: MUSEN's (the scene's default), glass on glass as in bench_contacts.
+using contact_law = agglo::musen_hertz_mindlin;
+using contact_history = agglo::history_of<contact_law>;
+const agglo::material glass{6e10, 0.21, density};
+const agglo::interaction glass_pair{0.2, 0.05, 0.5};
+
+// What every thread's step applies: the bond law, and the contact law between particles when `contacts`.
+struct physics {
+    agglo::solid_bond bond_law;
+    bool contacts;
+    agglo::material_table materials;
+    contact_law law;
+    agglo::contact_options options;
+};
+
+template <class State>
+void add_forces(State& s, agglo::pair_list<contact_history>& pairs, agglo::bond_state& bonds,
+                const agglo::leapfrog& integrator, const physics& ph) {
+    if (ph.contacts) agglo::accumulate_contact_forces(s, ph.law, pairs, ph.materials, ph.options);
+    agglo::accumulate_bond_forces(s, bonds, ph.bond_law, integrator.time(), integrator.dt());
+}
+
+// The initial state: small random velocities and spins, so that every bond is loaded (bench_bonds's).
 agglo::particle_state<true> initial_state(const workload& w) {
     agglo::particle_state<true> state(w.spheres, density);
     agglo::rng g(2024);
@@ -146,10 +174,13 @@ private:
     std::atomic<unsigned> generation_{0};
 };
 
+// Doubles exported per ghost: its position and spin, all the bond law reads, and with contacts its velocity.
+std::size_t stride(const options& opt) { return opt.contacts ? 9 : 6; }
+
 struct ghost {
     std::size_t local;   // its index in this block's state
     std::size_t owner;   // the block that owns it
-    std::size_t offset;  // where its six doubles start in the owner's export buffer
+    std::size_t offset;  // where its doubles start in the owner's export buffer
 };
 
 // Doubles on cache lines of their own, so that a buffer one thread writes shares no line with anything else.
@@ -173,6 +204,7 @@ private:
 // with an owned end in the global order, its own integrator, and the two export buffers of its particles that are
 // ghosts elsewhere.
 struct block {
+    explicit block(double skin) : pairs(skin) {}
     std::vector<std::size_t> global;  // local index -> global index
     std::vector<ghost> ghosts;        // sorted by owner and offset: each owner's buffer is read forwards
     std::vector<std::size_t> exported;  // local indices of its particles that are ghosts elsewhere
@@ -181,6 +213,7 @@ struct block {
     std::size_t border_bonds = 0;  // bonds with one end a ghost: evaluated on both sides
     agglo::particle_state<true> state;
     agglo::bond_state bonds;
+    agglo::pair_list<contact_history> pairs;
     agglo::leapfrog integrator{1.0};
 };
 
@@ -203,17 +236,27 @@ std::vector<std::size_t> slab_owners(const agglo::sphere_packing& spheres, std::
     return owner;
 }
 
+// The ghosts are the particles bonded to owned ones and, with contacts, those within the pair lists' reach of
+// them (r_i + r_j + skin) at the start: enough while no particle moves by more than half the skin, which main()
+// checks, since the ghost sets are not renewed here.
 std::vector<block> decompose(const workload& w, const agglo::particle_state<true>& initial, std::size_t count,
-                             double dt) {
+                             double dt, const options& opt) {
     const std::size_t n = w.spheres.size();
     const std::vector<std::size_t> owner = slab_owners(w.spheres, count);
-    std::vector<block> blocks(count);
+    std::vector<std::pair<std::size_t, std::size_t>> reach;
+    if (opt.contacts) {
+        agglo::pair_list<contact_history> candidates(opt.skin);
+        candidates.rebuild(w.spheres.centres, w.spheres.radii);
+        for (const agglo::index_pair& c : candidates.pairs()) reach.emplace_back(c.i, c.j);
+    }
+    std::vector<block> blocks(count, block(opt.skin));
     std::vector<std::vector<std::size_t>> local_of(count, std::vector<std::size_t>(n, n));
     for (std::size_t t = 0; t < count; ++t) {
         std::vector<unsigned char> needed(n, 0);
         for (std::size_t p = 0; p < n; ++p) needed[p] = owner[p] == t ? 1 : 0;
-        for (const auto& [i, j] : w.pairs)
-            if (owner[i] == t || owner[j] == t) needed[i] = needed[j] = 1;
+        for (const auto* links : {&w.pairs, static_cast<const decltype(reach)*>(&reach)})
+            for (const auto& [i, j] : *links)
+                if (owner[i] == t || owner[j] == t) needed[i] = needed[j] = 1;
         block& b = blocks[t];
         agglo::sphere_packing local;
         for (std::size_t p = 0; p < n; ++p)
@@ -243,7 +286,7 @@ std::vector<block> decompose(const workload& w, const agglo::particle_state<true
         for (const std::size_t p : blocks[t].global)
             if (owner[p] != t && export_offset[p] == n) {
                 block& o = blocks[owner[p]];
-                export_offset[p] = 6 * o.exported.size();
+                export_offset[p] = stride(opt) * o.exported.size();
                 o.exported.push_back(local_of[owner[p]][p]);
             }
     for (std::size_t t = 0; t < count; ++t) {
@@ -255,35 +298,48 @@ std::vector<block> decompose(const workload& w, const agglo::particle_state<true
         std::sort(b.ghosts.begin(), b.ghosts.end(), [](const ghost& a, const ghost& c) {
             return std::pair(a.owner, a.offset) < std::pair(c.owner, c.offset);
         });
-        for (line_buffer& e : b.exports) e.resize(6 * b.exported.size());
+        for (line_buffer& e : b.exports) e.resize(stride(opt) * b.exported.size());
     }
     return blocks;
 }
 
-template <class Law>
-void step_block(std::vector<block>& blocks, std::size_t t, const Law& law, spin_barrier& barrier, int step) {
+void step_block(std::vector<block>& blocks, std::size_t t, const physics& ph, spin_barrier& barrier, int step) {
     block& b = blocks[t];
-    b.integrator.step(b.state, [&](agglo::particle_state<true>& s) {
-        agglo::accumulate_bond_forces(s, b.bonds, law, b.integrator.time(), b.integrator.dt());
-    });
+    b.integrator.step(b.state,
+                      [&](agglo::particle_state<true>& s) { add_forces(s, b.pairs, b.bonds, b.integrator, ph); });
     const auto x = b.state.positions();
+    const auto v = b.state.velocities();
     const auto w = b.state.angular_velocities();
     const int parity = step % 2;
     double* out = b.exports[parity].data();
     for (const std::size_t k : b.exported) {
         for (int d = 0; d < 3; ++d) out[d] = x[k][d];
         for (int d = 0; d < 3; ++d) out[3 + d] = w[k][d];
-        out += 6;
+        if (ph.contacts)
+            for (int d = 0; d < 3; ++d) out[6 + d] = v[k][d];
+        out += ph.contacts ? 9 : 6;
     }
     barrier.wait();
     for (const ghost& g : b.ghosts) {
         const double* in = blocks[g.owner].exports[parity].data() + g.offset;
         for (int d = 0; d < 3; ++d) x[g.local][d] = in[d];
         for (int d = 0; d < 3; ++d) w[g.local][d] = in[3 + d];
+        if (ph.contacts)
+            for (int d = 0; d < 3; ++d) v[g.local][d] = in[6 + d];
     }
 }
 
 bool same_bits(const agglo::vec3& a, const agglo::vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
+
+double skin_option(const std::string& text) {
+    double skin = 0.0;
+    const auto [end, problem] = std::from_chars(text.data(), text.data() + text.size(), skin);
+    if (problem != std::errc() || end != text.data() + text.size() || !(skin > 0.0) || !(skin < 1.0)) {
+        fmt::print(stderr, "bench_decomposition: --skin = {} is invalid; valid range: (0, 1) m\n", text);
+        std::exit(2);
+    }
+    return skin;
+}
 
 int count_option(const std::string& name, const std::string& text, int lo, int hi) {
     int n = 0;
@@ -300,8 +356,8 @@ int count_option(const std::string& name, const std::string& text, int lo, int h
 int main(int argc, char** argv) {
     options opt;
     const char* const usage =
-        "usage: bench_decomposition [--smoke] [--out DIR] [--data PREFIX] [--lattice N] [--threads T] [--steps N] "
-        "[--repeats N]";
+        "usage: bench_decomposition [--smoke] [--out DIR] [--data PREFIX] [--lattice N] [--contacts] [--skin M] "
+        "[--threads T] [--steps N] [--repeats N]";
     for (int k = 1; k < argc; ++k) {
         const std::string arg = argv[k];
         const auto value = [&]() -> std::string {
@@ -315,6 +371,8 @@ int main(int argc, char** argv) {
         else if (arg == "--out") opt.out = value();
         else if (arg == "--data") opt.data = value();
         else if (arg == "--lattice") opt.lattice = count_option(arg, value(), 2, 200);
+        else if (arg == "--contacts") opt.contacts = true;
+        else if (arg == "--skin") opt.skin = skin_option(value());
         else if (arg == "--threads") opt.threads = count_option(arg, value(), 1, 1024);
         else if (arg == "--steps") opt.steps = count_option(arg, value(), 1, 1000000000);
         else if (arg == "--repeats") opt.repeats = count_option(arg, value(), 1, 1000);
@@ -338,36 +396,51 @@ int main(int argc, char** argv) {
     try {
         const workload w = load(opt);
         const agglo::particle_state<true> initial = initial_state(w);
-        const agglo::solid_bond law({.youngs_modulus = 4e8, .poisson_ratio = 0.3, .tensile_strength = 5e7,
-                                     .shear_strength = 5e7});
         const double dt = rayleigh_dt();
+        const physics ph{agglo::solid_bond({.youngs_modulus = 4e8, .poisson_ratio = 0.3, .tensile_strength = 5e7,
+                                            .shear_strength = 5e7}),
+                         opt.contacts, agglo::material_table(glass, glass_pair), contact_law{},
+                         agglo::contact_options{dt}};
         const std::size_t n = w.spheres.size();
-        fmt::print("bench_decomposition: {} particles, {} bonds from {}; dt = {:.4g} s, {} steps x {} repeats\n", n,
-                   w.pairs.size(), w.source, dt, opt.steps, opt.repeats);
+        fmt::print("bench_decomposition: {} particles, {} bonds from {}{}; dt = {:.4g} s, {} steps x {} repeats\n", n,
+                   w.pairs.size(), w.source,
+                   opt.contacts ? fmt::format(", with contacts (MUSEN's law, skin {:.3g} m)", opt.skin) : "", dt,
+                   opt.steps, opt.repeats);
         using clock = std::chrono::steady_clock;
         const double bond_steps = static_cast<double>(w.pairs.size()) * opt.steps;
         const double particle_steps = static_cast<double>(n) * opt.steps;
 
-        // The reference: the serial driver and leapfrog on the whole state.
+        // The reference: the serial drivers and leapfrog on the whole state.
         agglo::particle_state<true> serial = initial;
         double serial_best = 1e300;
+        std::size_t broken = 0, contacts = 0;
         {
             agglo::bond_state bonds(w.spheres, w.pairs, bond_radius_factor);
+            agglo::pair_list<contact_history> pairs(opt.skin);
             agglo::leapfrog integrator(dt);
             for (int r = 0; r < opt.repeats; ++r) {
                 const auto start = clock::now();
                 for (int s = 0; s < opt.steps; ++s)
                     integrator.step(serial, [&](agglo::particle_state<true>& st) {
-                        agglo::accumulate_bond_forces(st, bonds, law, integrator.time(), integrator.dt());
+                        add_forces(st, pairs, bonds, integrator, ph);
                     });
                 serial_best = std::min(serial_best, std::chrono::duration<double>(clock::now() - start).count());
             }
-            if (bonds.broken() != 0) throw agglo::error("a bond broke: the workload is to load them only");
+            broken = bonds.broken();
+            for (std::size_t k = 0; k < pairs.size(); ++k) contacts += pairs.in_contact(k) ? 1 : 0;
+            double moved = 0.0;
+            for (std::size_t k = 0; k < n; ++k)
+                moved = std::max(moved, (serial.positions()[k] - initial.positions()[k]).norm());
+            if (opt.contacts && !(moved < 0.5 * opt.skin))
+                throw agglo::error(fmt::format("a particle moved {:.3g} m, more than half the skin: the ghost sets "
+                                               "would have to be renewed; run fewer steps",
+                                               moved));
         }
-        fmt::print("{:<22} {:>8} {:>8} {:>12} {:>12} {:>10}\n", "run", "ghosts", "border", "ns/bond-step",
-                   "p-steps/s", "speed-up");
-        fmt::print("{:<22} {:>8} {:>8} {:12.3f} {:12.4g} {:>10}\n", "serial driver", 0, 0, 1e9 * serial_best / bond_steps,
-                   particle_steps / serial_best, "1");
+        fmt::print("serial run: {} bonds broke, {} contacts at the end\n", broken, contacts);
+        fmt::print("{:<22} {:>8} {:>8} {:>12} {:>12} {:>12} {:>10}\n", "run", "ghosts", "border", "us/step",
+                   "ns/bond-step", "p-steps/s", "speed-up");
+        fmt::print("{:<22} {:>8} {:>8} {:12.3f} {:12.3f} {:12.4g} {:>10}\n", "serial drivers", 0, 0,
+                   1e6 * serial_best / opt.steps, 1e9 * serial_best / bond_steps, particle_steps / serial_best, "1");
         struct row {
             int threads;
             std::size_t ghosts, border;
@@ -377,7 +450,7 @@ int main(int argc, char** argv) {
         bool all_same = true;
         for (int threads = 1; threads <= max_threads; ++threads) {
             const auto count = static_cast<std::size_t>(threads);
-            std::vector<block> blocks = decompose(w, initial, count, dt);
+            std::vector<block> blocks = decompose(w, initial, count, dt, opt);
             spin_barrier barrier(static_cast<unsigned>(threads));
             double best = 1e300;
             for (int r = 0; r < opt.repeats; ++r) {
@@ -386,9 +459,9 @@ int main(int argc, char** argv) {
                     std::vector<std::jthread> workers;
                     for (std::size_t t = 1; t < count; ++t)
                         workers.emplace_back([&, t] {
-                            for (int s = 0; s < opt.steps; ++s) step_block(blocks, t, law, barrier, r * opt.steps + s);
+                            for (int s = 0; s < opt.steps; ++s) step_block(blocks, t, ph, barrier, r * opt.steps + s);
                         });
-                    for (int s = 0; s < opt.steps; ++s) step_block(blocks, 0, law, barrier, r * opt.steps + s);
+                    for (int s = 0; s < opt.steps; ++s) step_block(blocks, 0, ph, barrier, r * opt.steps + s);
                 }
                 best = std::min(best, std::chrono::duration<double>(clock::now() - start).count());
             }
@@ -405,12 +478,11 @@ int main(int argc, char** argv) {
                                same_bits(b.state.velocities()[k], serial.velocities()[p]) &&
                                same_bits(b.state.angular_velocities()[k], serial.angular_velocities()[p]);
                 }
-                if (b.bonds.broken() != 0) throw agglo::error("a bond broke: the workload is to load them only");
             }
             rows.push_back({threads, ghosts, border / 2, best});
-            fmt::print("{:<22} {:>8} {:>8} {:12.3f} {:12.4g} {:10.3f}\n", fmt::format("decomposed, {} thread{}", threads,
-                                                                                     threads > 1 ? "s" : ""),
-                       ghosts, border / 2, 1e9 * best / bond_steps, particle_steps / best, serial_best / best);
+            fmt::print("{:<22} {:>8} {:>8} {:12.3f} {:12.3f} {:12.4g} {:10.3f}\n",
+                       fmt::format("decomposed, {} thread{}", threads, threads > 1 ? "s" : ""), ghosts, border / 2,
+                       1e6 * best / opt.steps, 1e9 * best / bond_steps, particle_steps / best, serial_best / best);
         }
         fmt::print("owned particles equal to the serial run's, bit for bit: {}\n", all_same ? "yes" : "NO");
 
@@ -420,13 +492,15 @@ int main(int argc, char** argv) {
             const std::filesystem::path part = file.string() + ".part";
             {
                 std::ofstream csv(part);
-                csv << "run,threads,particles,bonds,steps,ghosts,border_bonds,s_min,ns_per_bond_step,"
+                csv << "run,contacts,threads,particles,bonds,steps,ghosts,border_bonds,s_min,ns_per_bond_step,"
                        "particle_steps_per_s,speed_up\n";
-                csv << fmt::format("serial,1,{},{},{},0,0,{:.6g},{:.4f},{:.6g},1\n", n, w.pairs.size(), opt.steps,
-                                   serial_best, 1e9 * serial_best / bond_steps, particle_steps / serial_best);
+                csv << fmt::format("serial,{},1,{},{},{},0,0,{:.6g},{:.4f},{:.6g},1\n", int(opt.contacts), n,
+                                   w.pairs.size(), opt.steps, serial_best, 1e9 * serial_best / bond_steps,
+                                   particle_steps / serial_best);
                 for (const row& r : rows)
-                    csv << fmt::format("decomposed,{},{},{},{},{},{},{:.6g},{:.4f},{:.6g},{:.4f}\n", r.threads, n,
-                                       w.pairs.size(), opt.steps, r.ghosts, r.border, r.seconds,
+                    csv << fmt::format("decomposed,{},{},{},{},{},{},{},{:.6g},{:.4f},{:.6g},{:.4f}\n",
+                                       int(opt.contacts), r.threads, n, w.pairs.size(), opt.steps, r.ghosts, r.border,
+                                       r.seconds,
                                        1e9 * r.seconds / bond_steps, particle_steps / r.seconds,
                                        serial_best / r.seconds);
             }
