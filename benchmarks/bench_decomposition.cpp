@@ -1,29 +1,31 @@
-// The spatial decomposition that issue 16's one-compression-on-all-cores goal needs, measured on bonds and the
-// leapfrog before it is built into bonded_dem (experiments/bonded_dem.hpp): does a second thread pay on this machine
-// when each thread owns its particles from step to step? The threaded bond driver of forces/bond_forces.hpp, whose
-// every step moves the whole state between the cores, does not (docs/benchmarks.md, "Threads").
+// The spatial decomposition that issue 16's one-compression-on-all-cores goal needs, measured on the bonds, the
+// contact law between particles and the leapfrog before it is built into bonded_dem (experiments/bonded_dem.hpp):
+// does a second thread pay on this machine when each thread owns its particles from step to step? The threaded
+// drivers of forces/bond_forces.hpp and forces/contact_forces.hpp, whose every step moves the whole state between
+// the cores, do not (docs/benchmarks.md, "Threads").
 //
 // Each of T threads owns the particles of one slab along the scene's longest axis (equal counts) and keeps its own
-// particle_state of those and of their ghosts (the other slabs' particles bonded to them), and its own bond_state of
-// every bond with an owned end, in the global order. A step is, on every thread at once: the leapfrog step of its
-// state with its bonds (the bonds across a slab border are evaluated on both sides), the positions and spins of its
-// particles that are ghosts elsewhere (all the bond law reads) written to a compact export buffer, a barrier, and
-// the ghosts read from their owners' buffers. The buffers alternate from step to step, so that one barrier a step
-// suffices, and no thread ever reads another's particle arrays: reading the ghosts straight from them, tried first,
-// made every owner's next drift wait for the lines the reader had taken (1.06 times the serial speed instead of
-// 1.9 without any copy). An owned
-// particle's loads are then added in the global bond order restricted to its bonds, which is the serial driver's
-// order, so every owned particle's position, velocity and spin equals the serial run's bit for bit; the program
-// checks that after the timed steps and fails otherwise.
+// particle_state of those and of their ghosts (the other slabs' particles bonded to them and, with --contacts,
+// within the pair lists' reach of them), its own bond_state of every bond with an owned end and its own pair list,
+// all in the global order. A step is, on every thread at once: the leapfrog step of its state with its contacts and
+// bonds (those across a slab border evaluated on both sides), the positions and spins (and velocities, with
+// contacts) of its particles that are ghosts elsewhere written to a compact export buffer, a barrier, and the ghosts
+// read from their owners' buffers. The buffers alternate from step to step, so that one barrier a step suffices,
+// and no thread ever reads another's particle arrays: reading the ghosts straight from them, tried first, made
+// every owner's next drift wait for the lines the reader had taken (1.06 times the serial speed instead of 1.9
+// without any copy). An owned particle's loads are then added in the global pair and bond orders restricted to its
+// own, which are the serial drivers' orders, so every owned particle's position, velocity and spin equals the serial
+// run's bit for bit; the program checks that after the timed steps and fails otherwise.
 //
 // Scenes: the peers' agglomerate425 (2315 spheres, 6471 bonds; bench_bonds's workload, its file or its fallback) or
 // with --lattice N a cubic lattice of N^3 spheres bonded to their face neighbours (N = 47: 1.04e5 spheres, for the
-// scaling with size). Prints ns per bond-step and particle-steps per second of the serial driver (the reference) and
-// of the decomposition at 1 to --threads threads (default: the processors, at most 4; --smoke: 3), the ghosts and
-// the border bonds and the speed-up; the minimum over the repeats, also written to DIR/bench_decomposition.csv. Cost: O(bonds + particles) per step, split over the threads.
+// scaling with size). Prints the time per step, ns per bond-step and particle-steps per second of the serial
+// drivers (the reference) and of the decomposition at 1 to --threads threads (default: the processors, at most 4;
+// --smoke: 3), the ghosts, the border bonds and the speed-up; the minimum over the repeats, also written to
+// DIR/bench_decomposition.csv. Cost: O(bonds + contacts + particles) per step, split over the threads.
 //
-// usage: bench_decomposition [--smoke] [--out DIR] [--data PREFIX] [--lattice N] [--threads T] [--steps N]
-//                            [--repeats N]
+// usage: bench_decomposition [--smoke] [--out DIR] [--data PREFIX] [--lattice N] [--contacts] [--skin M]
+//                            [--threads T] [--steps N] [--repeats N]
 #include <agglo/bonds/bond_state.hpp>
 #include <agglo/bonds/solid_bond.hpp>
 #include <agglo/contact/presets.hpp>
