@@ -224,7 +224,9 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
             b.v[C::spring_energy_before][l] = h.energy;
         }
         if constexpr (Law::has_history) flags[k] = static_cast<std::uint8_t>(flags[k] | access::contact_flag);
-        b.pair[l] = static_cast<std::uint32_t>(t);
+        b.pair[l] = k;
+        b.first[l] = i;
+        b.second[l] = j;
     };
     // The block's pairs gathered (four at a time in AVX2 where the arrays allow it), their law, and their springs
     // stored back.
@@ -256,12 +258,20 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
             gather_one(t++, b);
         }
         contact_batch_kernel(law, properties, options.dt, b);
-        if constexpr (spring)
-            for (std::size_t l = 0; l < b.size; ++l) {
-                auto& h = pairs.history(touching[b.pair[l]]).tangential;
+        if constexpr (spring) {
+            std::size_t stored = 0;
+#if AGGLO_DETAIL_AVX2_VEC3
+            if (avx2_runs())
+                stored = store_spring_rows_avx2(b, [&](std::uint32_t k) AGGLO_DETAIL_INLINE_LAMBDA {
+                    return stored_spring(pairs.history(k).tangential);
+                });
+#endif
+            for (std::size_t l = stored; l < b.size; ++l) {
+                auto& h = pairs.history(b.pair[l]).tangential;
                 h.displacement = vec3(b.v[C::spring_x][l], b.v[C::spring_y][l], b.v[C::spring_z][l]);
                 h.energy = b.v[C::spring_energy][l];
             }
+        }
     };
     const auto column = [](const contact_batch& b, int first, std::size_t l) {
         return vec3(b.v[first][l], b.v[first + 1][l], b.v[first + 2][l]);
@@ -273,7 +283,7 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
 #if AGGLO_DETAIL_AVX2_VEC3
         if constexpr (contiguous_vec3s<decltype(f)> && contiguous_vec3s<decltype(torque)>) {
             if (avx2_runs()) {
-                add_contact_rows_avx2<spring>(b, touching.data(), list.data(), std::ranges::data(f)->data(),
+                add_contact_rows_avx2<spring>(b, std::ranges::data(f)->data(),
                                               std::ranges::data(torque)->data(),
                                               static_cast<std::size_t>(std::ranges::size(f)), options.dissipative,
                                               out.energy, out.contacts);
@@ -281,10 +291,9 @@ void batched_contact_forces(S& state, const Law& law, pair_list<History>& pairs,
             }
         }
 #endif
-        held_sums<decltype(f), decltype(torque)> held(f, torque, list[touching[b.pair[0]]].i);
+        held_sums<decltype(f), decltype(torque)> held(f, torque, b.first[0]);
         for (std::size_t l = 0; l < b.size; ++l) {
-            const std::uint32_t k = touching[b.pair[l]];
-            const std::uint32_t i = list[k].i, j = list[k].j;
+            const std::uint32_t i = b.first[l], j = b.second[l];
             held.hold(i);
             const vec3 force = column(b, C::force_x, l);
             held.force() += force;

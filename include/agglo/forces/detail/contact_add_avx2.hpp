@@ -14,7 +14,6 @@
 #include "agglo/core/detail/avx2_vec3.hpp"
 #include "agglo/forces/detail/contact_batch.hpp"
 #include "agglo/forces/midpoint_work.hpp"
-#include "agglo/spatial/pair_list.hpp"
 
 namespace agglo::detail {
 
@@ -24,13 +23,12 @@ namespace agglo::detail {
 // `dissipative` unless null, and to `energy` and `contacts`, lane by lane in order. Spring: the law has a tangential
 // spring, whose energy change is booked.
 template <bool Spring, class Energy>
-[[gnu::target("avx2")]] void add_contact_rows_avx2(const contact_batch& b, const std::uint32_t* touching,
-                                                   const index_pair* list, double* f, double* torque,
+[[gnu::target("avx2")]] void add_contact_rows_avx2(const contact_batch& b, double* f, double* torque,
                                                    std::size_t particles, dissipative_contact_terms* dissipative,
                                                    Energy& energy, std::size_t& contacts) {
     using C = contact_batch;
     if (b.size == 0) return;
-    held_vec3_sums held(f, torque, particles, list[touching[b.pair[0]]].i);
+    held_vec3_sums held(f, torque, particles, b.first[0]);
     for (std::size_t l0 = 0; l0 < b.size; l0 += 4) {
         // A batch holds contact_batch_size (a multiple of 4) lanes, so the last group's rows exist; lanes past
         // b.size are not used.
@@ -61,8 +59,7 @@ template <bool Spring, class Energy>
         }
         for (std::size_t q = 0; q < count; ++q) {
             const std::size_t l = l0 + q;
-            const index_pair pair = list[touching[b.pair[l]]];
-            const std::size_t i = pair.i, j = pair.j;
+            const std::size_t i = b.first[l], j = b.second[l];
             held.hold(i);
             held.add(force[q], torque_i[q]);
             subtract_from_vec3(f, j, particles, force[q]);

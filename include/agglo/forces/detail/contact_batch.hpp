@@ -87,7 +87,10 @@ struct contact_batch {
         columns
     };
     alignas(64) double v[columns][contact_batch_size];
-    std::uint32_t pair[contact_batch_size];  // each lane's place among the touching pairs
+    // Each lane's pair: its index in the pair list, and its two particles, which the additions and the springs'
+    // store read without going through the list again.
+    std::uint32_t pair[contact_batch_size];
+    std::uint32_t first[contact_batch_size], second[contact_batch_size];
     std::size_t size = 0;
 };
 

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 
 #include "agglo/contact/tangential/mindlin.hpp"
 #include "agglo/core/detail/avx2_vec3.hpp"
@@ -20,12 +21,15 @@ namespace agglo::detail {
 
 #if AGGLO_DETAIL_AVX2_VEC3
 
-// A Mindlin spring as the gather loads it: xi and its energy, four doubles in a row.
+// A Mindlin spring as the gather loads it and the store writes it back: xi and its energy, four doubles in a row.
 inline const double* stored_spring(const mindlin_tangential::history_type& h) noexcept {
     using history = mindlin_tangential::history_type;
     static_assert(offsetof(history, displacement) == 0 && offsetof(history, energy) == 3 * sizeof(double) &&
                   sizeof(history) == 4 * sizeof(double));
     return reinterpret_cast<const double*>(&h);
+}
+inline double* stored_spring(mindlin_tangential::history_type& h) noexcept {
+    return const_cast<double*>(stored_spring(std::as_const(h)));
 }
 
 // The particle arrays the gather reads.
@@ -92,11 +96,29 @@ template <bool Spring, class SpringOf, class Marked>
         }
         for (std::size_t q = 0; q < 4; ++q) {
             marked(touching[t + q]);
-            b.pair[l + q] = static_cast<std::uint32_t>(t + q);
+            b.pair[l + q] = touching[t + q];
+            b.first[l + q] = i[q];
+            b.second[l + q] = j[q];
         }
         b.size = l + 4;
     }
     return t;
+}
+
+// The springs the law left in lanes [0, b.size) written back, four lanes' rows turned into four springs at a time;
+// spring(k) gives list pair k's spring as four doubles. Returns the first lane not written (the rest, fewer than
+// four, are the caller's).
+template <class SpringOf>
+[[gnu::target("avx2")]] std::size_t store_spring_rows_avx2(const contact_batch& b, SpringOf&& spring) {
+    using C = contact_batch;
+    std::size_t l = 0;
+    for (; l + 4 <= b.size; l += 4) {
+        __m256d springs[4];
+        transpose_rows4(_mm256_loadu_pd(b.v[C::spring_x] + l), _mm256_loadu_pd(b.v[C::spring_y] + l),
+                        _mm256_loadu_pd(b.v[C::spring_z] + l), _mm256_loadu_pd(b.v[C::spring_energy] + l), springs);
+        for (std::size_t q = 0; q < 4; ++q) _mm256_storeu_pd(spring(b.pair[l + q]), springs[q]);
+    }
+    return l;
 }
 
 #endif
