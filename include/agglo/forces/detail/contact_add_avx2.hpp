@@ -2,8 +2,9 @@
 // time in AVX2, for particle arrays of contiguous vec3 (core/detail/avx2_vec3.hpp): the forces and torques, the
 // first particle's held in registers while its pairs pass (detail/held_sums.hpp), and the dissipative sums of
 // forces/midpoint_work.hpp (dissipative_contact_terms::add_pair), each particle vector one 256-bit access; the
-// energy sums and the count stay scalar (the batch's laws store no rolling energy, whose sum keeps its +0). The sums are the scalar additions', in their order: a sum in memory is x
-// less the load (the load's signs flipped to add it), whose lane beyond the vector is +0. The moments of the
+// energy sums and the count stay scalar, in a pass of their own after the forces (the batch's laws store no rolling
+// energy, whose sum keeps its +0). The sums are the scalar additions', in their order: a sum in memory is x less the
+// load (the load's signs flipped to add it), whose lane beyond the vector is +0. The moments of the
 // tangential forces, n x F_t, are taken on four lanes' rows with Eigen's cross product's operations. Cost: O(pairs),
 // about 10 loads and 10 stores per pair with the dissipative sums, where the scalar additions do some 60.
 #pragma once
@@ -64,7 +65,6 @@ template <bool Spring, class Energy>
             held.add(force[q], torque_i[q]);
             subtract_from_vec3(f, j, particles, force[q]);
             add_to_vec3(torque, j, particles, torque_j[q]);
-            const double tangential_energy = b.v[C::spring_energy][l];
             if (dissipative != nullptr) {
                 dissipative_contact_terms& d = *dissipative;
                 d.acted[i] = d.acted[j] = 1;
@@ -79,20 +79,32 @@ template <bool Spring, class Energy>
                 subtract_from_vec3(sum_torque, j, particles, moment_j[q]);
                 add_to_vec3(damping_force, i, particles, damping[q]);
                 subtract_from_vec3(damping_force, j, particles, damping[q]);
-                const double change = Spring ? tangential_energy - b.v[C::spring_energy_before][l] : 0.0;
+                const double change =
+                    Spring ? b.v[C::spring_energy][l] - b.v[C::spring_energy_before][l] : 0.0;
                 (sliding ? d.slip_energy_change : d.damping_energy_change) += change;
                 add_to_vec3(rolling_torque, i, particles, rolling_i[q]);
                 add_to_vec3(rolling_torque, j, particles, rolling_j[q]);
             }
-            energy.normal_elastic += b.v[C::normal_energy][l];
-            energy.tangential_elastic += tangential_energy;
-            energy.damping_loss += b.v[C::damping_loss][l];
-            energy.friction_loss += b.v[C::friction_loss][l];
-            energy.rolling_loss += b.v[C::rolling_loss][l];
-            ++contacts;
         }
     }
     held.store();
+    // The energy sums lane by lane, in registers: inside the loop above they went through memory, which the
+    // stores to the particle arrays might alias, each waiting for the last.
+    double normal = energy.normal_elastic, tangential = energy.tangential_elastic, damping = energy.damping_loss,
+           friction = energy.friction_loss, rolling = energy.rolling_loss;
+    for (std::size_t l = 0; l < b.size; ++l) {
+        normal += b.v[C::normal_energy][l];
+        tangential += b.v[C::spring_energy][l];
+        damping += b.v[C::damping_loss][l];
+        friction += b.v[C::friction_loss][l];
+        rolling += b.v[C::rolling_loss][l];
+    }
+    energy.normal_elastic = normal;
+    energy.tangential_elastic = tangential;
+    energy.damping_loss = damping;
+    energy.friction_loss = friction;
+    energy.rolling_loss = rolling;
+    contacts += b.size;
 }
 
 #endif
