@@ -331,7 +331,9 @@ void step_block(std::vector<block>& blocks, std::size_t t, const physics& ph, sp
     }
 }
 
-bool same_bits(const agglo::vec3& a, const agglo::vec3& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0; }
+bool same_bits(const agglo::vec3& a, const agglo::vec3& b) {
+    return std::memcmp(a.data(), b.data(), sizeof(double) * 3) == 0;
+}
 
 double skin_option(const std::string& text) {
     double skin = 0.0;

@@ -242,7 +242,8 @@ int main(int argc, char** argv) {
                "run one group: chung_ooi, bonds, integrator, stability, stress, work_precision, compression", &only);
     cli.flag("--compression",
              "also the compression sweep: one paper agglomerate at 15 settings of time step, wall speed, density and "
-             "step rule (about half an hour on one core; each finished run is kept in DIR/compression and not run again)",
+             "step rule (about half an hour on one core; each finished run is kept in DIR/compression and not run "
+             "again)",
              &compression);
     cli.option("--compression-workers", "N",
                "compressions of the sweep run at once, one thread each, [1, the CPUs this process may use]; the "
