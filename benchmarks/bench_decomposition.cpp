@@ -36,6 +36,7 @@
 #include <agglo/forces/bond_forces.hpp>
 #include <agglo/forces/contact_forces.hpp>
 #include <agglo/integrate/leapfrog.hpp>
+#include <agglo/integrate/timestep.hpp>
 #include <agglo/spatial/pair_list.hpp>
 
 #include <fmt/core.h>
@@ -44,12 +45,10 @@
 #include <atomic>
 #include <charconv>
 #include <chrono>
-#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <numbers>
 #include <numeric>
 #include <string>
 #include <thread>
@@ -107,13 +106,6 @@ workload load(const options& opt) {
     w = cubic_lattice(13);
     w.source += " (" + opt.data + ".txt/.bonds.txt not readable)";
     return w;
-}
-
-// 10 % of the Rayleigh time of 0.25 mm glass spheres, s.
-double rayleigh_dt() {
-    const double density = 2500.0, youngs = 6e10, poisson = 0.21, radius = 0.25e-3;
-    const double shear = youngs / (2.0 * (1.0 + poisson));
-    return 0.1 * std::numbers::pi * radius * std::sqrt(density / shear) / (0.1631 * poisson + 0.8766);
 }
 
 constexpr double density = 2500.0;  // kg/m^3
@@ -177,7 +169,7 @@ private:
 };
 
 // Doubles exported per ghost: its position and spin, all the bond law reads, and with contacts its velocity.
-std::size_t stride(const options& opt) { return opt.contacts ? 9 : 6; }
+constexpr std::size_t stride(bool contacts) { return contacts ? 9 : 6; }
 
 struct ghost {
     std::size_t local;   // its index in this block's state
@@ -211,7 +203,6 @@ struct block {
     std::vector<ghost> ghosts;        // sorted by owner and offset: each owner's buffer is read forwards
     std::vector<std::size_t> exported;  // local indices of its particles that are ghosts elsewhere
     line_buffer exports[2];
-    std::size_t owned = 0;
     std::size_t border_bonds = 0;  // bonds with one end a ghost: evaluated on both sides
     agglo::particle_state<true> state;
     agglo::bond_state bonds;
@@ -266,7 +257,6 @@ std::vector<block> decompose(const workload& w, const agglo::particle_state<true
                 local_of[t][p] = b.global.size();
                 b.global.push_back(p);
                 local.push_back(w.spheres.centres[p], w.spheres.radii[p]);
-                b.owned += owner[p] == t ? 1 : 0;
             }
         std::vector<std::pair<std::size_t, std::size_t>> pairs;
         for (const auto& [i, j] : w.pairs)
@@ -288,7 +278,7 @@ std::vector<block> decompose(const workload& w, const agglo::particle_state<true
         for (const std::size_t p : blocks[t].global)
             if (owner[p] != t && export_offset[p] == n) {
                 block& o = blocks[owner[p]];
-                export_offset[p] = stride(opt) * o.exported.size();
+                export_offset[p] = stride(opt.contacts) * o.exported.size();
                 o.exported.push_back(local_of[owner[p]][p]);
             }
     for (std::size_t t = 0; t < count; ++t) {
@@ -300,7 +290,7 @@ std::vector<block> decompose(const workload& w, const agglo::particle_state<true
         std::sort(b.ghosts.begin(), b.ghosts.end(), [](const ghost& a, const ghost& c) {
             return std::pair(a.owner, a.offset) < std::pair(c.owner, c.offset);
         });
-        for (line_buffer& e : b.exports) e.resize(stride(opt) * b.exported.size());
+        for (line_buffer& e : b.exports) e.resize(stride(opt.contacts) * b.exported.size());
     }
     return blocks;
 }
@@ -319,7 +309,7 @@ void step_block(std::vector<block>& blocks, std::size_t t, const physics& ph, sp
         for (int d = 0; d < 3; ++d) out[3 + d] = w[k][d];
         if (ph.contacts)
             for (int d = 0; d < 3; ++d) out[6 + d] = v[k][d];
-        out += ph.contacts ? 9 : 6;
+        out += stride(ph.contacts);
     }
     barrier.wait();
     for (const ghost& g : b.ghosts) {
@@ -400,7 +390,8 @@ int main(int argc, char** argv) {
     try {
         const workload w = load(opt);
         const agglo::particle_state<true> initial = initial_state(w);
-        const double dt = rayleigh_dt();
+        // 10 % of the Rayleigh time of the smallest sphere, as in the peers' decks.
+        const double dt = 0.1 * agglo::rayleigh_time(glass, w.spheres.radii);
         const physics ph{agglo::solid_bond({.youngs_modulus = 4e8, .poisson_ratio = 0.3, .tensile_strength = 5e7,
                                             .shear_strength = 5e7}),
                          opt.contacts, agglo::material_table(glass, glass_pair), contact_law{},

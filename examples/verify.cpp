@@ -54,12 +54,13 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
     base.stop_after_break = true;
     double volume = 0.0;
     for (double r : agglomerate.spheres.radii) volume += agglo::sphere_volume(r);
+    const auto folder_of = [&](const ver::compression_setting& setting) { return out / "compression" / setting.label; };
     std::vector<std::optional<ver::compression_outcome>> outcomes(sweep.settings.size());
     std::vector<std::size_t> to_run;
     for (std::size_t k = 0; k < sweep.settings.size(); ++k) {
         const auto& setting = sweep.settings[k];
         const agglo::compression_params c = ver::apply_setting(base, setting);
-        const std::filesystem::path dir = out / "compression" / setting.label;
+        const std::filesystem::path dir = folder_of(setting);
         if (const auto kept = agglo::cli::read_compression_outcome(dir)) {
             const auto same = [&](const char* key, double expected) {
                 const auto it = kept->fields.find(key);
@@ -98,7 +99,7 @@ ver::check_report run_compression_sweep(compression_sweep& sweep, const std::fil
                                                   ver::apply_setting(base, setting));
                 run.run();
                 const double runtime = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-                const std::filesystem::path dir = out / "compression" / setting.label;
+                const std::filesystem::path dir = folder_of(setting);
                 std::filesystem::create_directories(dir);
                 agglo::cli::write_compression_results(
                     run, dir, runtime,

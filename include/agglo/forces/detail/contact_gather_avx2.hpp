@@ -4,8 +4,9 @@
 // batch's rows (detail/contact_batch.hpp) through shuffles; a tangential spring stored as four doubles (xi, then
 // its energy) is one load too. A group with a pair of two fixed particles, or with coincident centres, is left to
 // the scalar gather, which skips the one and reports the other. The values are the scalar gather's: the same
-// differences and sums. Cost: O(pairs), about 8 loads, 8 stores and 10 shuffles per pair where the scalar gather
-// does some 40 scalar loads and stores.
+// differences and sums. The springs the law leaves go back the same way, four lanes' rows turned into four springs.
+// Cost: O(pairs), about 8 loads, 8 stores and 10 shuffles per pair where the scalar gather does some 40 scalar loads
+// and stores.
 #pragma once
 
 #include <cstddef>
