@@ -23,6 +23,7 @@
 #include "agglo/contact/tangential/mindlin.hpp"
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/fixed_point_sum.hpp"
 #include "agglo/core/linear_interpolation.hpp"
 #include "agglo/core/materials.hpp"
 #include "agglo/core/no_history.hpp"

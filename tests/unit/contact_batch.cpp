@@ -277,8 +277,11 @@ TEST_CASE("a run through the batch law equals the scalar path bit for bit, on on
                                           &dissipative.slip_force, &dissipative.slip_torque,
                                           &dissipative.rolling_torque})
                     for (const vec3& value : *field) out.dissipative.insert(out.dissipative.end(), value.begin(), value.end());
-                out.dissipative.push_back(dissipative.damping_energy_change);
-                out.dissipative.push_back(dissipative.slip_energy_change);
+                for (const agglo::contact_energy_terms& e : dissipative.energy)
+                    for (const double term : {e.damping_spring_change, e.slip_spring_change, e.damping_wall_power,
+                                              e.slip_wall_power, e.normal_elastic, e.tangential_elastic,
+                                              e.rolling_elastic})
+                        out.dissipative.push_back(term);
             }
         }
         out.positions.assign(state.positions().begin(), state.positions().end());

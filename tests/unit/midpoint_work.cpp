@@ -159,6 +159,7 @@ TEST_CASE("midpoint losses skip the particles no contact acted on, and give the 
             r.rolling_torque_i = 1e-7 * g.in_unit_ball();
             r.rolling_torque_j = 1e-7 * g.in_unit_ball();
             r.sliding = i % 2 == 0;
+            r.tangential_energy_change = 1e-10 * g.in_unit_ball().x();
             agglo::contact_kinematics k;
             k.normal = g.in_unit_ball().normalized();
             k.lever_i = k.lever_j = 2.4e-4;
@@ -167,6 +168,7 @@ TEST_CASE("midpoint losses skip the particles no contact acted on, and give the 
         const double dt = 1e-7, kick = 1e-7;
         const agglo::midpoint_losses sparse = agglo::contact_losses_midpoint(state, terms, dt, kick);
         double damping = 0.0, slip = 0.0, rolling = 0.0;
+        agglo::contact_energy_terms sums;
         for (std::size_t i = 0; i < state.size(); ++i) {
             const agglo::vec3 v = state.velocities()[i] - (0.5 * kick * state.inverse_masses()[i]) * state.forces()[i];
             const agglo::vec3 w =
@@ -174,11 +176,26 @@ TEST_CASE("midpoint losses skip the particles no contact acted on, and give the 
             damping += terms.damping_force[i].dot(v) + terms.damping_torque[i].dot(w);
             slip += terms.slip_force[i].dot(v) + terms.slip_torque[i].dot(w);
             rolling += terms.rolling_torque[i].dot(w);
+            sums.damping_spring_change += terms.energy[i].damping_spring_change;
+            sums.slip_spring_change += terms.energy[i].slip_spring_change;
         }
-        CHECK(sparse.damping == terms.damping_wall_power * dt - damping * kick - terms.damping_energy_change);
-        CHECK(sparse.slip == terms.slip_wall_power * dt - slip * kick - terms.slip_energy_change);
+        CHECK(sparse.damping == sums.damping_wall_power * dt - damping * kick - sums.damping_spring_change);
+        CHECK(sparse.slip == sums.slip_wall_power * dt - slip * kick - sums.slip_spring_change);
         CHECK(sparse.rolling == -rolling * kick);
         CHECK(sparse.damping != 0.0);
+        // Booked particle by particle, the same losses to rounding: the ledger's running sums (40 terms of 1e-10 J
+        // whose sums keep at least a thousandth of their size, so 1e-12 leaves a factor 1000 over rounding).
+        agglo::contact_energy_ledger ledger;
+        agglo::book_contact_losses_midpoint(state, terms, dt, kick, ledger);
+        double booked_damping = 0.0, booked_slip = 0.0, booked_rolling = 0.0;
+        for (const auto& e : ledger.particles) {
+            booked_damping += e.damping;
+            booked_slip += e.slip;
+            booked_rolling += e.rolling_work;
+        }
+        CHECK(booked_damping == Approx(sparse.damping).epsilon(1e-12));
+        CHECK(booked_slip == Approx(sparse.slip).epsilon(1e-12));
+        CHECK(booked_rolling == Approx(sparse.rolling).epsilon(1e-12));
     }
     terms.reset(state.size());
     for (std::size_t i = 0; i < state.size(); ++i) {

@@ -157,3 +157,19 @@ TEST_CASE("wall_contact_list_vs_bruteforce: a moving wall through a shaken cloud
     CHECK(contacts.rebuilds() < 1500 / 5);
     CHECK_THROWS_AS(agglo::plane_wall(agglo::vec3::Zero(), agglo::vec3::Zero()), agglo::invalid_parameter);
 }
+
+TEST_CASE("a wall force beyond the fixed-point sum's range is a numerical_instability naming the particle") {
+    agglo::sphere_packing spheres;
+    spheres.push_back(agglo::vec3(0, 0, 1e-4), 2.5e-4);  // 150 um into the floor
+    agglo::particle_state<true> state(spheres, glass.density);
+    state.velocities()[0] = agglo::vec3(0, 0, -1e30);  // a blown-up scene: its dashpot force is astronomical
+    agglo::material_table table(glass, {0.2, 0.05, 0.5});
+    std::vector<agglo::plane_wall> walls{agglo::plane_wall(agglo::vec3::Zero(), agglo::vec3::UnitZ(), 0)};
+    agglo::wall_contact_list<agglo::history_of<agglo::musen_hertz_mindlin>> contacts(1e-4);
+    const auto step = [&] {
+        (void)agglo::accumulate_wall_forces(state, agglo::musen_hertz_mindlin{}, std::span<agglo::plane_wall>(walls),
+                                            contacts, table, agglo::contact_options{1e-8});
+    };
+    CHECK_THROWS_AS(step(), agglo::numerical_instability);
+    CHECK_THROWS_WITH(step(), Catch::Matchers::Contains("particle 0") && Catch::Matchers::Contains("blown up"));
+}

@@ -107,7 +107,6 @@ public:
     // One step; the bonds that broke in it (valid until the next step).
     std::span<const bond_break> step() {
         const double kick = integrator_.kick();
-        contact_energy step_energy;
         std::span<const bond_break> broken;
         dissipative_.reset(state_.size());
         integrator_.step(state_, [&](particle_state<true>& s) {
@@ -115,10 +114,8 @@ public:
             options.dissipative = &dissipative_;
             options.pool = pool_.get();
             options.workspace = &contact_workspace_;
-            const auto between = accumulate_contact_forces(s, law_, pairs_, materials_, options);
-            const auto on_walls =
-                accumulate_wall_forces(s, law_, std::span<plane_wall>(walls_), wall_contacts_, materials_, options);
-            step_energy = between.energy + on_walls.energy;
+            accumulate_contact_forces(s, law_, pairs_, materials_, options);
+            accumulate_wall_forces(s, law_, std::span<plane_wall>(walls_), wall_contacts_, materials_, options);
             if constexpr (constant_rolling)
                 if (!options_.rolling_chatter)
                     // At the step itself the cap is the kick, which the spin is advanced by: under a changing step
@@ -133,12 +130,7 @@ public:
                     pairs_.include(static_cast<std::uint32_t>(b.i), static_cast<std::uint32_t>(b.j));
             if (options_.local_damping > 0.0) apply_local_damping(s, options_.local_damping, kick, dissipative_);
         });
-        const midpoint_losses losses = contact_losses_midpoint(
-            state_, dissipative_, dt(), kick, step_energy.rolling_elastic - account_.contacts().rolling_elastic);
-        step_energy.damping_loss = losses.damping;
-        step_energy.friction_loss = losses.slip;
-        step_energy.rolling_loss = losses.rolling;
-        account_.add_step(step_energy, integrator_.steps());
+        account_.book_step(state_, dissipative_, dt(), kick, integrator_.steps());
         for (plane_wall& w : walls_) w.advance(dt());
         if (!broken.empty() && excluded()) book_contact_activation();
         return broken;

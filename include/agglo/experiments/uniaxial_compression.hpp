@@ -223,7 +223,8 @@ public:
     [[nodiscard]] std::size_t initial_bonds() const noexcept { return monitor_.initial_bonds(); }
     [[nodiscard]] std::size_t broken_bonds() const noexcept { return monitor_.broken_bonds(); }
     [[nodiscard]] const compression_params& params() const noexcept { return params_; }
-    [[nodiscard]] const contact_energy_totals& contact_energy() const noexcept { return scene_.account().contacts(); }
+    // O(N): summed over the particles when asked.
+    [[nodiscard]] contact_energy_totals contact_energy() const noexcept { return scene_.account().contacts(); }
 
     // The whole state of the run as bytes (io/binary_archive.hpp), sealed by a checksum (io/checksum.hpp).
     // restore() on a run built from the same spheres, bonds and parameters continues exactly where this one was: the

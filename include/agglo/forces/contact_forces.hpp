@@ -46,6 +46,7 @@
 #include "agglo/contact/kinematics.hpp"
 #include "agglo/core/concepts.hpp"
 #include "agglo/core/error.hpp"
+#include "agglo/core/fixed_point_sum.hpp"
 #include "agglo/core/materials.hpp"
 #include "agglo/core/thread_pool.hpp"
 #include "agglo/core/vec.hpp"
@@ -162,13 +163,14 @@ inline void add_energy(contact_energy& e, const contact_result& r) noexcept {
     e.rolling_loss += r.rolling_loss;
 }
 
-// A contact that separates leaves the energy of its springs behind: booked as dissipated (contact_law.hpp).
+// A contact that separates leaves the energy of its springs behind: booked as dissipated (contact_law.hpp), in the
+// dissipative terms with its first particle i.
 template <class Law, class History>
-void book_separation(const History& h, contact_energy& e, const contact_options& options) noexcept {
+void book_separation(const History& h, contact_energy& e, const contact_options& options, std::size_t i) noexcept {
     const double tangential = Law::tangential_energy_in(h), rolling = Law::rolling_energy_in(h);
     e.damping_loss += tangential;
     e.rolling_loss += rolling;
-    if (options.dissipative != nullptr) options.dissipative->damping_energy_change -= tangential;
+    if (options.dissipative != nullptr) options.dissipative->add_separation(i, tangential);
 }
 
 // The second pass of accumulate_contact_forces through the batch law (detail/contact_batch.hpp): the touching pairs
@@ -383,7 +385,7 @@ contact_forces_result accumulate_contact_forces(S& state, const Law& law, pair_l
         if constexpr (Law::has_history) {
             // Only a pair that was touching holds history to reset: rare, so this branch predicts well.
             if (!in_touch && (flags[k] & access::contact_flag) != 0) {
-                detail::book_separation<Law>(pairs.history(k), out.energy, options);
+                detail::book_separation<Law>(pairs.history(k), out.energy, options, active[a].i);
                 pairs.history(k) = History{};
                 flags[k] = static_cast<std::uint8_t>(flags[k] & ~access::contact_flag);
             }
@@ -515,13 +517,15 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
     for (std::size_t w = 0; w < walls.size(); ++w) {
         plane_wall& wall = walls[w];
         const std::span<const std::uint32_t> near = contacts.particles(w);
-        vec3 on_particles = vec3::Zero();
+        // In fixed point, so that the wall's force is the same whatever order, or split between threads, its
+        // contacts are taken in (core/fixed_point_sum.hpp).
+        fixed_point_sum on_particles[3];
         for (std::size_t k = 0; k < near.size(); ++k) {
             const std::uint32_t i = near[k];
             const double overlap = static_cast<double>(radius[i]) - wall.signed_distance(x[i]);
             if (overlap <= -reach) {
                 if constexpr (Law::has_history) {
-                    detail::book_separation<Law>(contacts.history(w, k), out.energy, options);
+                    detail::book_separation<Law>(contacts.history(w, k), out.energy, options, i);
                     contacts.history(w, k) = History{};
                 }
                 continue;
@@ -546,7 +550,14 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
                 r = law.template evaluate<rotation>(kin, props, none_kept, dt);
             }
             f[i] += r.force;
-            on_particles += r.force;
+            for (int c = 0; c < 3; ++c) {
+                if (!fixed_point_sum::is_addable(r.force[c]))
+                    throw numerical_instability("accumulate_wall_forces: particle " + std::to_string(i) +
+                                                " feels a wall force of " + detail::format_number(r.force[c]) +
+                                                " N, beyond " + detail::format_number(fixed_point_sum::max_term) +
+                                                " N: the scene has blown up");
+                on_particles[c].add(r.force[c]);
+            }
             if constexpr (rotation) {
                 auto torque = state.torques();
                 torque[i] += r.torque_i;
@@ -555,7 +566,7 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
             detail::add_energy(out.energy, r);
             ++out.contacts;
         }
-        wall.record_step(on_particles, dt);
+        wall.record_step(vec3(on_particles[0].value(), on_particles[1].value(), on_particles[2].value()), dt);
     }
     return out;
 }

@@ -1,12 +1,13 @@
 // The additions of the contact driver's batches (forces/contact_forces.hpp, batched_contact_forces) four lanes at a
 // time in AVX2, for particle arrays of contiguous vec3 (core/detail/avx2_vec3.hpp): the forces and torques, the
 // first particle's held in registers while its pairs pass (detail/held_sums.hpp), and the dissipative sums of
-// forces/midpoint_work.hpp (dissipative_contact_terms::add_pair), each particle vector one 256-bit access; the
-// energy sums and the count stay scalar, in a pass of their own after the forces (the batch's laws store no rolling
-// energy, whose sum keeps its +0). The sums are the scalar additions', in their order: a sum in memory is x less the
-// load (the load's signs flipped to add it), whose lane beyond the vector is +0. The moments of the
-// tangential forces, n x F_t, are taken on four lanes' rows with Eigen's cross product's operations. Cost: O(pairs),
-// about 10 loads and 10 stores per pair with the dissipative sums, where the scalar additions do some 60.
+// forces/midpoint_work.hpp (dissipative_contact_terms::add_pair), each particle vector one 256-bit access, with the
+// first particle's energy terms; the energy sums and the count stay scalar, in a pass of their own after the forces
+// (the batch's laws store no rolling energy, whose sum keeps its +0). The sums are the scalar additions', in their
+// order: a sum in memory is x less the load (the load's signs flipped to add it), whose lane beyond the vector is
+// +0. The moments of the tangential forces, n x F_t, are taken on four lanes' rows with Eigen's cross product's
+// operations. Cost: O(pairs), about 10 loads and 10 stores per pair with the dissipative sums, where the scalar
+// additions do some 60.
 #pragma once
 
 #include <cstddef>
@@ -79,9 +80,12 @@ template <bool Spring, class Energy>
                 subtract_from_vec3(sum_torque, j, particles, moment_j[q]);
                 add_to_vec3(damping_force, i, particles, damping[q]);
                 subtract_from_vec3(damping_force, j, particles, damping[q]);
+                contact_energy_terms& e = d.energy[i];
                 const double change =
                     Spring ? b.v[C::spring_energy][l] - b.v[C::spring_energy_before][l] : 0.0;
-                (sliding ? d.slip_energy_change : d.damping_energy_change) += change;
+                (sliding ? e.slip_spring_change : e.damping_spring_change) += change;
+                e.normal_elastic += b.v[C::normal_energy][l];
+                e.tangential_elastic += b.v[C::spring_energy][l];
                 add_to_vec3(rolling_torque, i, particles, rolling_i[q]);
                 add_to_vec3(rolling_torque, j, particles, rolling_j[q]);
             }
