@@ -96,7 +96,8 @@ public:
           extent_(spheres),
           rayleigh_time_(agglo::rayleigh_time(params_.particle, extent_.r_min)),
           scene_(make_scene(spheres, bonds, params_, extent_, rayleigh_time_, law, bond_law)),
-          monitor_(bonds, extent_.volume, params_.criterion, params_.thick_bond_radius) {
+          monitor_(bonds, extent_.volume, params_.criterion, params_.thick_bond_radius),
+          spheres_(spheres) {
         initial_height_ = extent_.z_hi - extent_.z_lo;
         mass_ = params_.particle.density * extent_.volume;
         if (params_.time_step == time_step_rule::stiffness) update_time_step();
@@ -132,7 +133,7 @@ public:
             scene_.steps() > 0)
             update_time_step();
         (void)scene_.step();
-        monitor_.after_step(scene_.state(), scene_.bonds(), upper_force(),
+        monitor_.after_step(spheres_, scene_.bond_network(), upper_force(),
                             {time_before, displacement_at(time_before), work_before}, scene_.steps());
         if (scene_.steps() % guard_interval == 0) check_stability();
         if (scene_.time() + 0.5 * dt() >= next_output_) {
@@ -201,12 +202,12 @@ public:
     }
 
     [[nodiscard]] const std::vector<compression_sample>& samples() const noexcept { return samples_; }
-    [[nodiscard]] std::span<const bond_break> breaks() const noexcept { return scene_.bonds().breaks(); }
+    [[nodiscard]] std::span<const bond_break> breaks() const noexcept { return scene_.bond_network().breaks(); }
     [[nodiscard]] const primary_breakage& breakage() const noexcept { return monitor_.breakage(); }
     [[nodiscard]] double breakage_energy_per_mass() const noexcept { return breakage().wall_work / mass_; }
     [[nodiscard]] double deformation_at_break() const noexcept { return breakage().displacement / initial_height_; }
-    [[nodiscard]] const particle_state<true>& state() const noexcept { return scene_.state(); }
-    [[nodiscard]] const bond_state& bonds() const noexcept { return scene_.bonds(); }
+    [[nodiscard]] const particle_state<true>& state() const { return scene_.state(); }
+    [[nodiscard]] const bond_state& bonds() const { return scene_.bonds(); }
     [[nodiscard]] std::span<const plane_wall> walls() const noexcept { return scene_.walls(); }
     // The scene the run steps: its pair lists, materials, laws and energy account.
     [[nodiscard]] const scene_type& scene() const noexcept { return scene_; }
@@ -309,11 +310,8 @@ private:
     static constexpr std::uint64_t stiffness_interval = 10;
     void update_time_step() {
         const scene_type& s = scene_;
-        const double springs = stiffness_time_step(s.state(), s.law(), s.bonds(), s.bond_law(), s.pairs(), s.walls(),
-                                                   s.wall_contacts(), s.materials(), stiffness_);
-        double fastest = 0.0;
-        for (const auto& v : s.state().velocities()) fastest = std::max(fastest, v.squaredNorm());
-        const double closing = wall_speed() + 2.0 * std::sqrt(fastest);
+        const double springs = s.stiffness_step(stiffness_);
+        const double closing = wall_speed() + 2.0 * s.fastest_speed();
         const double r_min = extent_.r_min;
         const double m_min = params_.particle.density * sphere_volume(r_min);
         const double impacts =
@@ -390,6 +388,7 @@ private:
     double rayleigh_time_;
     scene_type scene_;
     breakage_monitor monitor_;
+    sphere_packing spheres_;      // as given: the fragments' volumes need only the radii, which never change
     global_stiffness stiffness_;  // workspace of time_step_rule::stiffness
     double mass_ = 0.0, initial_height_ = 0.0;
     double next_output_ = 0.0;  // s

@@ -77,20 +77,87 @@ struct bond_state_access {
     static std::span<const bond_break> apply_breaks(bond_state& b, const BondLaw& law, double time) {
         const std::size_t n = b.size();
         const std::size_t logged = b.breaks_.size();
+        for (std::size_t k = 0; k < n; ++k) {
+            if (b.break_code_[k] == 0.0) continue;
+            const vec3 d(b.previous_[0][k], b.previous_[1][k], b.previous_[2][k]);
+            const double shear_sq = b.shear_force(k).squaredNorm();
+            const double bend_sq = b.bending_moment(k).squaredNorm();
+            const double energy = law.elastic_energy(b.radius_[k], b.length0_[k], d.norm() - b.length0_[k], shear_sq,
+                                                     bend_sq, b.twist_[k]);
+            const auto criterion = (static_cast<int>(b.break_code_[k]) & 1) != 0 ? bond_break_criterion::tensile
+                                                                                 : bond_break_criterion::shear;
+            b.breaks_.push_back({time, b.id_[k], b.i_[k], b.j_[k], criterion, energy});
+            b.released_energy_ += energy;
+        }
+        remove_marked(b);
+        return std::span<const bond_break>(b.breaks_).subspan(logged);
+    }
+
+    // Breaks another bond_state saw (`broken`: its bonds' positions here, ascending, and their log entries with
+    // this state's particle indices), logged and removed here in that order.
+    static void apply_breaks_from(bond_state& b, std::span<const std::size_t> broken,
+                                  std::span<const bond_break> records) {
+        for (std::size_t e = 0; e < broken.size(); ++e) {
+            b.break_code_[broken[e]] = 1.0;
+            b.breaks_.push_back(records[e]);
+            b.released_energy_ += records[e].released_energy;
+        }
+        remove_marked(b);
+    }
+
+    // A bond_state of `from`'s bonds at positions `kept` (ascending), every column copied, ends renumbered by
+    // `local_of` (the new index of each particle of `from`): the same bonds, evaluated as far as `from` was, for a
+    // scene of part of the particles.
+    static bond_state subset(const bond_state& from, std::span<const std::size_t> kept,
+                             std::span<const std::uint32_t> local_of) {
+        bond_state b;
+        b.law_state_.resize(from.law_state_.size());
+        for (const std::size_t k : kept) {
+            b.i_.push_back(local_of[from.i_[k]]);
+            b.j_.push_back(local_of[from.j_[k]]);
+            b.id_.push_back(from.id_[k]);
+            b.radius_.push_back(from.radius_[k]);
+            b.length0_.push_back(from.length0_[k]);
+            b.area_over_length0_.push_back(from.area_over_length0_[k]);
+            b.inverse_previous_length_.push_back(from.inverse_previous_length_[k]);
+            for (int c = 0; c < 3; ++c) {
+                b.previous_[c].push_back(from.previous_[c][k]);
+                b.shear_[c].push_back(from.shear_[c][k]);
+                b.bend_[c].push_back(from.bend_[c][k]);
+            }
+            b.twist_.push_back(from.twist_[k]);
+            for (std::size_t c = 0; c < from.law_state_.size(); ++c) b.law_state_[c].push_back(from.law_state_[c][k]);
+        }
+        b.break_code_.assign(kept.size(), 0.0);
+        b.created_ = from.created_;
+        b.evaluated_ = from.evaluated_;
+        return b;
+    }
+
+    // Bond k of `from` into bond `to_k` of `to` (the same bond): its evolving columns.
+    static void copy_evolving(const bond_state& from, std::size_t k, bond_state& to, std::size_t to_k) {
+        to.inverse_previous_length_[to_k] = from.inverse_previous_length_[k];
+        for (int c = 0; c < 3; ++c) {
+            to.previous_[c][to_k] = from.previous_[c][k];
+            to.shear_[c][to_k] = from.shear_[c][k];
+            to.bend_[c][to_k] = from.bend_[c][k];
+        }
+        to.twist_[to_k] = from.twist_[k];
+        for (std::size_t c = 0; c < from.law_state_.size(); ++c) {
+            if (to.law_state_.size() <= c) to.law_state_.emplace_back(to.size(), 0.0);
+            to.law_state_[c][to_k] = from.law_state_[c][k];
+        }
+        to.evaluated_ = from.evaluated_;
+    }
+    static std::uint32_t id(const bond_state& b, std::size_t k) { return b.id_[k]; }
+    static std::span<const bond_break> log(const bond_state& b) { return b.breaks_; }
+
+    // Removes the bonds whose break code is set, keeping the others' order.
+    static void remove_marked(bond_state& b) {
+        const std::size_t n = b.size();
         std::size_t kept = 0;
         for (std::size_t k = 0; k < n; ++k) {
-            if (b.break_code_[k] != 0.0) {
-                const vec3 d(b.previous_[0][k], b.previous_[1][k], b.previous_[2][k]);
-                const double shear_sq = b.shear_force(k).squaredNorm();
-                const double bend_sq = b.bending_moment(k).squaredNorm();
-                const double energy = law.elastic_energy(b.radius_[k], b.length0_[k], d.norm() - b.length0_[k],
-                                                         shear_sq, bend_sq, b.twist_[k]);
-                const auto criterion = (static_cast<int>(b.break_code_[k]) & 1) != 0 ? bond_break_criterion::tensile
-                                                                                     : bond_break_criterion::shear;
-                b.breaks_.push_back({time, b.id_[k], b.i_[k], b.j_[k], criterion, energy});
-                b.released_energy_ += energy;
-                continue;
-            }
+            if (b.break_code_[k] != 0.0) continue;
             if (kept != k) {
                 b.i_[kept] = b.i_[k];
                 b.j_[kept] = b.j_[k];
@@ -123,8 +190,7 @@ struct bond_state_access {
         }
         b.twist_.resize(kept);
         for (std::vector<double>& column : b.law_state_) column.resize(kept);
-        b.break_code_.resize(kept);
-        return std::span<const bond_break>(b.breaks_).subspan(logged);
+        b.break_code_.assign(kept, 0.0);  // the kept bonds' decision: intact
     }
 };
 

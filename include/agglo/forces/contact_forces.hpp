@@ -33,6 +33,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -87,6 +88,10 @@ struct contact_options {
     // without (accumulate_contact_forces).
     thread_pool* pool = nullptr;
     contact_thread_workspace* workspace = nullptr;
+    // Walls only: when not empty (one flag per particle), only the contacts of particles flagged 1 count towards
+    // the walls' force and work, and only theirs are booked in `dissipative` and the energies: a thread's share of
+    // a scene (its ghosts' contacts are their owners'). Every particle still feels its wall contacts.
+    std::span<const std::uint8_t> wall_force_from{};
 };
 
 // Energy terms of one step, J.
@@ -519,7 +524,7 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
         const std::span<const std::uint32_t> near = contacts.particles(w);
         // In fixed point, so that the wall's force is the same whatever order, or split between threads, its
         // contacts are taken in (core/fixed_point_sum.hpp).
-        fixed_point_sum on_particles[3];
+        std::array<fixed_point_sum, 3> on_particles{};
         for (std::size_t k = 0; k < near.size(); ++k) {
             const std::uint32_t i = near[k];
             const double overlap = static_cast<double>(radius[i]) - wall.signed_distance(x[i]);
@@ -550,6 +555,13 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
                 r = law.template evaluate<rotation>(kin, props, none_kept, dt);
             }
             f[i] += r.force;
+            if (!options.wall_force_from.empty() && options.wall_force_from[i] == 0) {
+                if constexpr (rotation) {
+                    auto torque = state.torques();
+                    torque[i] += r.torque_i;
+                }
+                continue;
+            }
             for (int c = 0; c < 3; ++c) {
                 if (!fixed_point_sum::is_addable(r.force[c]))
                     throw numerical_instability("accumulate_wall_forces: particle " + std::to_string(i) +
@@ -566,7 +578,7 @@ contact_forces_result accumulate_wall_forces(S& state, const Law& law, std::span
             detail::add_energy(out.energy, r);
             ++out.contacts;
         }
-        wall.record_step(vec3(on_particles[0].value(), on_particles[1].value(), on_particles[2].value()), dt);
+        wall.record_step(on_particles, dt);
     }
     return out;
 }

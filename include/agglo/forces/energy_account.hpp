@@ -59,6 +59,10 @@ public:
         return t;
     }
     [[nodiscard]] const contact_energy_ledger& ledger() const noexcept { return ledger_; }
+    // For a scene whose particles are booked by several accounts (one per thread): their entries gathered here, and
+    // the opening balance set from them after the first step.
+    [[nodiscard]] contact_energy_ledger& ledger() noexcept { return ledger_; }
+    void open() noexcept { opening_ = contacts().stored(); }
     [[nodiscard]] double opening_balance() const noexcept { return opening_; }
     [[nodiscard]] double activation() const noexcept { return activation_; }
     [[nodiscard]] double initial_kinetic() const noexcept { return initial_kinetic_; }

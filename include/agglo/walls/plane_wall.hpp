@@ -14,6 +14,7 @@
 // a sorted merge. Cost: update() O(N) per step; rebuild O(N x walls).
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -23,6 +24,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "agglo/core/fixed_point_sum.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/materials.hpp"
 #include "agglo/core/no_history.hpp"
@@ -70,6 +72,14 @@ public:
         force_ = -force_on_particles;
         work_ += force_on_particles.dot(velocity_) * dt;
     }
+    // The same from the sum's components in fixed point (core/fixed_point_sum.hpp), which the wall keeps until the
+    // next step: a scene stepped on threads, each with its own copy of the wall, adds its copies' sums.
+    void record_step(const std::array<fixed_point_sum, 3>& force_on_particles, double dt) noexcept {
+        force_sums_ = force_on_particles;
+        record_step(vec3(force_on_particles[0].value(), force_on_particles[1].value(), force_on_particles[2].value()),
+                    dt);
+    }
+    [[nodiscard]] const std::array<fixed_point_sum, 3>& force_sums() const noexcept { return force_sums_; }
 
     // The moving part of the state, for checkpoints (io/binary_archive.hpp).
     template <class Archive>
@@ -83,6 +93,7 @@ private:
     vec3 velocity_ = vec3::Zero();
     material_id material_;
     vec3 force_ = vec3::Zero();
+    std::array<fixed_point_sum, 3> force_sums_{};
     double work_ = 0.0;
 };
 
