@@ -31,6 +31,7 @@
 #include <agglo/contact/presets.hpp>
 #include <agglo/core/materials.hpp>
 #include <agglo/core/particles.hpp>
+#include <agglo/core/detail/spin_barrier.hpp>
 #include <agglo/core/random.hpp>
 #include <agglo/core/thread_pool.hpp>
 #include <agglo/forces/bond_forces.hpp>
@@ -144,30 +145,6 @@ agglo::particle_state<true> initial_state(const workload& w) {
     return state;
 }
 
-// Waits until all `count` threads have arrived; spins, since a step is tens of microseconds.
-class spin_barrier {
-public:
-    explicit spin_barrier(unsigned count) : count_(count) {}
-    void wait() {
-        const unsigned generation = generation_.load(std::memory_order_acquire);
-        if (arrived_.fetch_add(1, std::memory_order_acq_rel) + 1 == count_) {
-            arrived_.store(0, std::memory_order_relaxed);
-            generation_.fetch_add(1, std::memory_order_release);
-            return;
-        }
-        // Yielding after a while keeps more threads than processors (a smoke run on a small machine) from
-        // spinning away each other's time slices.
-        for (std::size_t polls = 0; generation_.load(std::memory_order_acquire) == generation; ++polls)
-            if (polls < 100000) agglo::detail::spin_pause();
-            else std::this_thread::yield();
-    }
-
-private:
-    unsigned count_;
-    std::atomic<unsigned> arrived_{0};
-    std::atomic<unsigned> generation_{0};
-};
-
 // Doubles exported per ghost: its position and spin, all the bond law reads, and with contacts its velocity.
 constexpr std::size_t stride(bool contacts) { return contacts ? 9 : 6; }
 
@@ -175,23 +152,6 @@ struct ghost {
     std::size_t local;   // its index in this block's state
     std::size_t owner;   // the block that owns it
     std::size_t offset;  // where its doubles start in the owner's export buffer
-};
-
-// Doubles on cache lines of their own, so that a buffer one thread writes shares no line with anything else.
-class line_buffer {
-public:
-    void resize(std::size_t n) {
-        storage_.assign(n + 2 * pad, 0.0);
-        auto address = reinterpret_cast<std::uintptr_t>(storage_.data()) + pad * sizeof(double);
-        begin_ = storage_.data() + pad + (64 - address % 64) % 64 / sizeof(double);
-    }
-    double* data() noexcept { return begin_; }
-    const double* data() const noexcept { return begin_; }
-
-private:
-    static constexpr std::size_t pad = 16;  // two lines: one to align the start, one after the end
-    std::vector<double> storage_;
-    double* begin_ = nullptr;
 };
 
 // One thread's share: its owned particles and their ghosts (local indices in increasing global order), the bonds
@@ -202,7 +162,7 @@ struct block {
     std::vector<std::size_t> global;  // local index -> global index
     std::vector<ghost> ghosts;        // sorted by owner and offset: each owner's buffer is read forwards
     std::vector<std::size_t> exported;  // local indices of its particles that are ghosts elsewhere
-    line_buffer exports[2];
+    agglo::detail::line_buffer exports[2];
     std::size_t border_bonds = 0;  // bonds with one end a ghost: evaluated on both sides
     agglo::particle_state<true> state;
     agglo::bond_state bonds;
@@ -290,12 +250,13 @@ std::vector<block> decompose(const workload& w, const agglo::particle_state<true
         std::sort(b.ghosts.begin(), b.ghosts.end(), [](const ghost& a, const ghost& c) {
             return std::pair(a.owner, a.offset) < std::pair(c.owner, c.offset);
         });
-        for (line_buffer& e : b.exports) e.resize(stride(opt.contacts) * b.exported.size());
+        for (agglo::detail::line_buffer& e : b.exports) e.resize(stride(opt.contacts) * b.exported.size());
     }
     return blocks;
 }
 
-void step_block(std::vector<block>& blocks, std::size_t t, const physics& ph, spin_barrier& barrier, int step) {
+void step_block(std::vector<block>& blocks, std::size_t t, const physics& ph, agglo::detail::spin_barrier& barrier,
+                int step) {
     block& b = blocks[t];
     b.integrator.step(b.state,
                       [&](agglo::particle_state<true>& s) { add_forces(s, b.pairs, b.bonds, b.integrator, ph); });
@@ -311,7 +272,7 @@ void step_block(std::vector<block>& blocks, std::size_t t, const physics& ph, sp
             for (int d = 0; d < 3; ++d) out[6 + d] = v[k][d];
         out += stride(ph.contacts);
     }
-    barrier.wait();
+    barrier.arrive_and_wait();
     for (const ghost& g : b.ghosts) {
         const double* in = blocks[g.owner].exports[parity].data() + g.offset;
         for (int d = 0; d < 3; ++d) x[g.local][d] = in[d];
@@ -446,7 +407,7 @@ int main(int argc, char** argv) {
         for (int threads = 1; threads <= max_threads; ++threads) {
             const auto count = static_cast<std::size_t>(threads);
             std::vector<block> blocks = decompose(w, initial, count, dt, opt);
-            spin_barrier barrier(static_cast<unsigned>(threads));
+            agglo::detail::spin_barrier barrier(static_cast<unsigned>(threads));
             double best = 1e300;
             for (int r = 0; r < opt.repeats; ++r) {
                 const auto start = clock::now();

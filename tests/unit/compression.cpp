@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace {
 
@@ -347,7 +348,15 @@ TEST_CASE("compression: a run on 2 or 3 threads gives the bits of the run on one
     for (const unsigned threads : {2u, 3u}) {
         INFO(threads << " threads");
         const auto many = run_on(threads);
+        // Stepped as slabs, split again as the debris of the broken bonds flew apart.
+        REQUIRE(many.scene().split_into_slabs());
+        CHECK(many.scene().splits() > 1);
         REQUIRE(many.broken_bonds() == one.broken_bonds());
+        REQUIRE(std::equal(many.breaks().begin(), many.breaks().end(), one.breaks().begin(),
+                           [](const agglo::bond_break& a, const agglo::bond_break& b) {
+                               return a.bond == b.bond && a.i == b.i && a.j == b.j && a.time == b.time &&
+                                      a.released_energy == b.released_energy;
+                           }));
         for (std::size_t i = 0; i < one.state().size(); ++i) {
             REQUIRE(many.state().positions()[i] == one.state().positions()[i]);
             REQUIRE(many.state().angular_velocities()[i] == one.state().angular_velocities()[i]);
@@ -357,6 +366,66 @@ TEST_CASE("compression: a run on 2 or 3 threads gives the bits of the run on one
     }
     params.threads = 0;
     CHECK_THROWS_AS(agglo::uniaxial_compression<>(agg.spheres, agg.bonds, params), agglo::invalid_parameter);
+}
+
+TEST_CASE("compression: on slabs, the stiffness step, local damping and a checkpoint taken to another count keep the "
+          "bits of one thread") {
+    // The default agglomerate under the stiffness rule (the step from the slabs' springs, every 10 steps) with
+    // local damping, broken from step 1 on: a checkpoint written on 2 threads at step 1500 and read on 1 and on 3
+    // continues as the run on one thread did without a stop.
+    agglo::stochastic_agglomerate agg = agglo::generate_agglomerate(agglo::agglomerate_params{}, 1);
+    for (auto& r : agg.spheres.radii) r *= 1.15;
+    auto params = fast_params();
+    params.wall_speed = 2.0;
+    params.binder.tensile_strength = params.binder.shear_strength = 2e5;
+    params.time_step = agglo::time_step_rule::stiffness;
+    params.dt_fraction = 0.5;
+    params.local_damping = 0.1;
+    params.threads = 1;
+    agglo::uniaxial_compression<> whole(agg.spheres, agg.bonds, params);
+    for (int k = 0; k < 3000; ++k) whole.step();
+    REQUIRE(whole.broken_bonds() > 0);
+    params.threads = 2;
+    agglo::uniaxial_compression<> first(agg.spheres, agg.bonds, params);
+    REQUIRE(first.scene().split_into_slabs());
+    for (int k = 0; k < 1500; ++k) first.step();
+    const std::string saved = first.checkpoint();
+    for (const unsigned threads : {1u, 3u}) {
+        INFO("resumed on " << threads);
+        params.threads = threads;
+        agglo::uniaxial_compression<> resumed(agg.spheres, agg.bonds, params);
+        resumed.restore(saved);
+        while (resumed.steps() < whole.steps()) resumed.step();
+        REQUIRE(resumed.dt() == whole.dt());
+        REQUIRE(resumed.broken_bonds() == whole.broken_bonds());
+        for (std::size_t i = 0; i < whole.state().size(); ++i) {
+            REQUIRE(resumed.state().positions()[i] == whole.state().positions()[i]);
+            REQUIRE(resumed.state().velocities()[i] == whole.state().velocities()[i]);
+        }
+        REQUIRE(resumed.upper_force() == whole.upper_force());
+        REQUIRE(resumed.wall_work() == whole.wall_work());
+        REQUIRE(resumed.energy_balance_residual() == whole.energy_balance_residual());
+        REQUIRE(resumed.contact_energy().friction == whole.contact_energy().friction);
+    }
+}
+
+TEST_CASE("compression: what the slabs do not cover runs on the thread pool, with the same bits") {
+    // Contacts excluded across intact bonds switch on as the bonds break, a whole-scene bookkeeping: such a run on
+    // 2 threads takes the pool, and so does a scene of fewer than 16 particles a thread.
+    auto params = fast_params();
+    params.bonded_contacts = agglo::bonded_contact_model::excluded;
+    params.threads = 1;
+    agglo::uniaxial_compression<> one(small_agglomerate().spheres, small_agglomerate().bonds, params);
+    params.threads = 2;
+    agglo::uniaxial_compression<> two(small_agglomerate().spheres, small_agglomerate().bonds, params);
+    CHECK_FALSE(two.scene().split_into_slabs());
+    for (int k = 0; k < 2000; ++k) {
+        one.step();
+        two.step();
+    }
+    for (std::size_t i = 0; i < one.state().size(); ++i)
+        REQUIRE(two.state().positions()[i] == one.state().positions()[i]);
+    REQUIRE(two.energy_balance_residual() == one.energy_balance_residual());
 }
 
 namespace {

@@ -23,9 +23,13 @@
 // reads its ghosts from their owners' buffers: no thread touches another's arrays, so each keeps its particles on
 // its core (docs/benchmarks.md, "A spatial decomposition"). Every owned particle's loads arrive in the serial
 // drivers' orders (pairs, walls, bonds, each restricted to its own), the walls' forces are sums in fixed point and
-// the energy account is kept per particle, so a run equals the one-thread run bit for bit for any count. The split
-// is made again, from the whole scene, on the step before any slab's pair list would rebuild, which keeps every
-// particle that can touch an owned one among the ghosts (pair_list::limit_allowance); the scene's whole views
+// the energy account is kept per particle, so a run equals the one-thread run bit for bit for any count. Each
+// particle has a ghost allowance, as a pair list's particles have a displacement allowance: a particle is a ghost
+// of every slab with a particle nearer than their two allowances, and the split is made again, from the whole
+// scene, before the first step at which some particle is further than its allowance from where it was at the
+// split; so every particle that can touch an owned one is among the ghosts. The allowance is two skins, and for the
+// few particles that moved furthest since the last split (debris) half the gap to their ninth nearest particle when
+// that is more, so that a lone fast particle does not split the scene every few steps. The scene's whole views
 // (state(), bonds(), pairs(), account()) are brought up to date from the slabs when asked. Scenes this does not
 // cover (contacts excluded across bonds, a bond law that dissipates, fewer than 16 particles per thread) run the
 // laws' loops on a thread pool instead, also with the one-thread bits (core/thread_pool.hpp).
@@ -129,6 +133,10 @@ public:
                 pairs_.exclude(static_cast<std::uint32_t>(bonds_.first(k)),
                                static_cast<std::uint32_t>(bonds_.second(k)));
         account_.set_initial_kinetic(kinetic_energy());
+        // Built now, as a slab's are, so that what reads the lists before the first step (the stiffness step)
+        // sees the contacts the particles start in.
+        pairs_.rebuild(state_.positions(), state_.radii());
+        wall_contacts_.rebuild(state_.positions(), state_.radii(), std::span<const plane_wall>(walls_));
         if (options_.threads > 1) {
             if (decomposable()) {
                 slabs_ = std::make_unique<decomposition>(options_.threads);
@@ -176,10 +184,26 @@ public:
 
     // Throws numerical_instability when the state is non-finite or holds more kinetic energy than ten times all
     // that entered (integrate/stability_guard.hpp): a blow-up stopped with its cause, never NaN in the outputs.
+    // On threads each slab first checks its own particles on its own thread, their kinetic energy summed slab by
+    // slab; only a state that fails there, or comes within a relative 1e-9 of the bound, is checked again as a
+    // whole, so the decision and its message are the one-thread run's.
     void check_stability() const {
-        const double available = std::max(0.0, account().entered(wall_work()));
-        stability_guard(stability_guard_params{})
-            .check(const_cast<particle_state<true>&>(state()), integrator_.steps(), dt(), available);
+        const double available = std::max(0.0, account_.entered(wall_work()));
+        const stability_guard_params limits{};
+        if (slabs_) {
+            slabs_->wait_idle();
+            slabs_->check_slabs();
+            bool finite = true;
+            double kinetic = 0.0;
+            for (const slab& s : slabs_->slabs) {
+                finite = finite && s.finite;
+                kinetic += s.kinetic;
+            }
+            if (finite && kinetic <= (1.0 - 1e-9) * (limits.energy_growth_limit * available + limits.energy_floor))
+                return;
+        }
+        stability_guard(limits).check(const_cast<particle_state<true>&>(state()), integrator_.steps(), dt(),
+                                      available);
     }
 
     [[nodiscard]] double wall_work() const noexcept {
@@ -232,8 +256,10 @@ public:
     [[nodiscard]] double kick() const noexcept { return integrator_.kick(); }
     [[nodiscard]] double time() const noexcept { return integrator_.time(); }
     [[nodiscard]] std::uint64_t steps() const noexcept { return integrator_.steps(); }
-    // Whether the scene steps on threads as slabs (see the header), or on one thread or a pool.
+    // Whether the scene steps on threads as slabs (see the header), or on one thread or a pool; how many times it
+    // was split, the first included.
     [[nodiscard]] bool split_into_slabs() const noexcept { return slabs_ != nullptr; }
+    [[nodiscard]] std::uint64_t splits() const noexcept { return slabs_ ? slabs_->splits : 0; }
 
     [[nodiscard]] const particle_state<true>& state() const {
         self().gather_particles();
@@ -284,11 +310,12 @@ public:
         if (slabs_ && reading) split(touching_pairs(), wall_histories());
     }
 
-    // How far beyond the pair lists' skin a slab's ghosts reach: 4 skins, with every pair list's allowance limited
-    // to 2 (half of it), so that two particles more than that apart when the slabs were made cannot touch before
-    // some list would rebuild, which makes the slabs again. Wider than the lists need (skin / 2 each), so that the
-    // few fast particles a pair list widens the allowance of (debris) do not split the scene every few steps.
-    static constexpr double ghost_skins = 4.0;
+    // A particle's ghost allowance, in skins of the pair lists (see the header), and how many of those that moved
+    // furthest since the last split get half the gap to their ghost_neighbours-th nearest particle instead when
+    // that is more. Two skins make the split rarer than a pair list's rebuild (half a skin) at the cost of a
+    // thicker layer of ghosts.
+    static constexpr double ghost_allowance_skins = 2.0;
+    static constexpr std::size_t max_widened_ghosts = 64, ghost_neighbours = 9;
 
 private:
     static double checked_skin(double skin) {
@@ -346,9 +373,16 @@ private:
         // Read by the others after the mid-step barrier and written again only after the next step's start, which
         // waits for every thread to have finished reading.
         detail::line_buffer exports;
+        // Per particle of its scene: where it was at the split, and its ghost allowance squared (m^2; infinite for
+        // the ghosts, whose owners check them): one pass over contiguous arrays.
+        std::vector<vec3> anchors;
+        std::vector<double> allowance2;
         std::size_t breaks_seen = 0;
         std::exception_ptr failure;
-        bool split_due = false;  // its pair list would rebuild at the positions it ended the step with
+        bool split_due = false;  // one of its particles ended the step beyond its ghost allowance
+        // Of check_slabs(): its owned particles' kinetic energy (J), and whether all its particles' state is finite.
+        double kinetic = 0.0;
+        bool finite = true;
     };
     class decomposition {
     public:
@@ -368,7 +402,10 @@ private:
                     for (;;) {
                         barrier_.arrive_and_wait();
                         if (stopping_.load(std::memory_order_relaxed)) return;
-                        run(t);
+                        if (next_ == task::step)
+                            run(t);
+                        else
+                            check(t);
                     }
                 });
         }
@@ -381,15 +418,26 @@ private:
             barrier_.arrive_and_wait();
             run(0);
         }
+        // Each slab's kinetic energy and finiteness, each on its own thread. Call after wait_idle().
+        void check_slabs() {
+            next_ = task::check;
+            barrier_.arrive_and_wait();
+            check(0);
+            next_ = task::step;
+        }
 
         std::vector<slab> slabs;
         std::vector<std::uint32_t> owner;  // per particle of the whole scene
+        std::uint64_t splits = 0;
         // Whether the whole scene's views lag the slabs.
         bool particles_stale = false, bonds_stale = false, ledger_stale = false, contacts_stale = false;
 
     private:
         void run(std::size_t t) {
             slab& s = slabs[t];
+            // The buffer's lines were last read by other cores: asked for in time for writing, they arrive while
+            // the step runs instead of one by one as the copy below stores to them.
+            detail::prefetch_for_writing(s.exports.data(), exported_doubles * s.exported.size());
             s.failure = nullptr;
             try {
                 (void)s.scene->step();
@@ -399,6 +447,10 @@ private:
             const auto x = s.scene->state_.positions();
             const auto v = s.scene->state_.velocities();
             const auto w = s.scene->state_.angular_velocities();
+            bool beyond = false;
+            for (std::size_t k = 0; k < s.anchors.size(); ++k)
+                beyond |= (x[k] - s.anchors[k]).squaredNorm() > s.allowance2[k];
+            s.split_due = beyond;
             double* out = s.exports.data();
             for (const std::uint32_t k : s.exported) {
                 for (int d = 0; d < 3; ++d) out[d] = x[k][d];
@@ -407,15 +459,41 @@ private:
                 out += exported_doubles;
             }
             barrier_.arrive_and_wait();
+            // All the owners' lines asked for at once, so that they cross between the cores side by side.
+            for (const ghost_source& g : s.ghosts) {
+                const double* in = slabs[g.owner].exports.data() + g.offset;
+                __builtin_prefetch(in);
+                __builtin_prefetch(in + exported_doubles - 1);
+            }
             for (const ghost_source& g : s.ghosts) {
                 const double* in = slabs[g.owner].exports.data() + g.offset;
                 for (int d = 0; d < 3; ++d) x[g.local][d] = in[d];
                 for (int d = 0; d < 3; ++d) v[g.local][d] = in[3 + d];
                 for (int d = 0; d < 3; ++d) w[g.local][d] = in[6 + d];
             }
-            s.split_due = s.scene->pairs_.would_rebuild(s.scene->state_.positions());
+        }
+        void check(std::size_t t) {
+            slab& s = slabs[t];
+            const particle_state<true>& p = s.scene->state_;
+            const std::vector<std::uint8_t>& owned = s.scene->wall_force_from_;
+            // x * 0 is 0 for every finite x and NaN otherwise: one sum answers for all components.
+            double poison = 0.0, kinetic = 0.0;
+            for (std::size_t k = 0; k < p.size(); ++k) {
+                for (const vec3* field : {&p.positions()[k], &p.velocities()[k], &p.forces()[k],
+                                          &p.angular_velocities()[k], &p.torques()[k]})
+                    poison += field->sum() * 0.0;
+                if (owned[k] == 0) continue;
+                const double im = p.inverse_masses()[k], ii = p.inverse_inertias()[k];
+                if (im > 0.0) kinetic += 0.5 * p.velocities()[k].squaredNorm() / im;
+                if (ii > 0.0) kinetic += 0.5 * p.angular_velocities()[k].squaredNorm() / ii;
+            }
+            s.kinetic = kinetic;
+            s.finite = poison == 0.0;
+            barrier_.arrive_and_wait();
         }
 
+        enum class task : std::uint8_t { step, check };
+        task next_ = task::step;  // what the workers do past the next start
         mutable detail::spin_barrier barrier_;
         std::vector<std::thread> workers_;
         std::atomic<bool> stopping_{false};
@@ -547,12 +625,13 @@ private:
     void gather_contacts() {
         if (!slabs_ || !slabs_->contacts_stale) return;
         gather_particles();
+        pairs_.rebuild(state_.positions(), state_.radii());
+        wall_contacts_.rebuild(state_.positions(), state_.radii(), std::span<const plane_wall>(walls_));
         set_histories(slab_touching_pairs(), slab_wall_histories());
         slabs_->contacts_stale = false;
     }
+    // Into lists built at the present positions.
     void set_histories(const std::vector<keyed_history>& touching, const std::vector<keyed_history>& on_walls) {
-        pairs_.rebuild(state_.positions(), state_.radii());
-        wall_contacts_.rebuild(state_.positions(), state_.radii(), std::span<const plane_wall>(walls_));
         for (const keyed_history& e : touching) {
             const std::size_t k = pairs_.find(e.i, e.j);
             if (k >= pairs_.size()) throw error("bonded_dem: a contact is missing from the pair list");
@@ -625,11 +704,50 @@ private:
         return out;
     }
 
+    // Every particle's ghost allowance for a new split (ghost_allowance2_), from the positions at the last one; the
+    // particles it widens (see ghost_allowance_skins). A widened particle's gap to its ghost_neighbours-th nearest
+    // (a pass over all particles: a few dozen passes per split at most) is shortened by a relative 1e-9, so that the
+    // bound holds in floating point.
+    std::vector<std::uint32_t> choose_ghost_allowances() {
+        const std::size_t n = state_.size();
+        const auto x = state_.positions();
+        const auto r = state_.radii();
+        const double common = ghost_allowance_skins * options_.skin;
+        std::vector<std::pair<double, std::uint32_t>> moved;
+        if (split_positions_.size() == n)
+            for (std::size_t i = 0; i < n; ++i) {
+                const double d2 = (x[i] - split_positions_[i]).squaredNorm();
+                if (d2 > options_.skin * options_.skin) moved.emplace_back(d2, static_cast<std::uint32_t>(i));
+            }
+        const std::size_t kept = std::min(max_widened_ghosts, moved.size());
+        std::partial_sort(moved.begin(), moved.begin() + static_cast<std::ptrdiff_t>(kept), moved.end(),
+                          [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+        ghost_allowance2_.assign(n, common * common);
+        std::vector<std::uint32_t> widened;
+        std::vector<double> gaps;
+        for (std::size_t k = 0; k < kept; ++k) {
+            const std::uint32_t a = moved[k].second;
+            gaps.clear();
+            for (std::size_t b = 0; b < n; ++b)
+                if (b != a) gaps.push_back((x[a] - x[b]).norm() - r[a] - r[b]);
+            if (gaps.size() < ghost_neighbours) continue;
+            const auto nth = gaps.begin() + static_cast<std::ptrdiff_t>(ghost_neighbours - 1);
+            std::nth_element(gaps.begin(), nth, gaps.end());
+            const double own = 0.5 * *nth * (1.0 - 1e-9);
+            if (!(own > common)) continue;
+            ghost_allowance2_[a] = own * own;
+            widened.push_back(a);
+        }
+        split_positions_.assign(x.begin(), x.end());
+        return widened;
+    }
+
     // Splits the whole scene (its views up to date) into slabs of equal counts along its longest axis, with their
     // ghosts, bonds, lists (holding `touching` and `on_walls`' histories), clocks and energy ledgers.
     void split(const std::vector<keyed_history>& touching, const std::vector<keyed_history>& on_walls) {
         decomposition& d = *slabs_;
         d.wait_idle();
+        ++d.splits;
         const std::size_t n = state_.size(), count = options_.threads;
         const auto x = state_.positions();
         const auto r = state_.radii();
@@ -646,7 +764,8 @@ private:
                          [&](std::uint32_t a, std::uint32_t b) { return x[a][axis] < x[b][axis]; });
         d.owner.resize(n);
         for (std::size_t rank = 0; rank < n; ++rank) d.owner[order[rank]] = static_cast<std::uint32_t>(rank * count / n);
-        pair_list<> reach(ghost_skins * options_.skin);
+        const std::vector<std::uint32_t> widened = choose_ghost_allowances();
+        pair_list<> reach(2.0 * ghost_allowance_skins * options_.skin);
         reach.rebuild(x, r);
 
         std::vector<std::vector<std::uint8_t>> needed(count, std::vector<std::uint8_t>(n, 0));
@@ -657,6 +776,11 @@ private:
         };
         for (std::size_t k = 0; k < bonds_.size(); ++k) link(bonds_.first(k), bonds_.second(k));
         for (const index_pair& p : reach.pairs()) link(p.i, p.j);
+        for (const std::uint32_t a : widened)
+            for (std::size_t b = 0; b < n; ++b) {
+                const double reach_ab = r[a] + r[b] + std::sqrt(ghost_allowance2_[a]) + std::sqrt(ghost_allowance2_[b]);
+                if (b != a && (x[a] - x[b]).squaredNorm() < reach_ab * reach_ab) link(a, b);
+            }
 
         d.slabs.clear();
         d.slabs.resize(count);
@@ -696,7 +820,11 @@ private:
             scene.integrator_.restore(time(), steps(), integrator_.previous_dt());
             scene.wall_force_from_.assign(m, 0);
             for (std::size_t k = 0; k < m; ++k) scene.wall_force_from_[k] = d.owner[s.global[k]] == t ? 1 : 0;
-            scene.pairs_.limit_allowance(0.5 * ghost_skins * options_.skin);
+            for (std::size_t k = 0; k < m; ++k) {
+                s.anchors.push_back(x[s.global[k]]);
+                s.allowance2.push_back(d.owner[s.global[k]] == t ? ghost_allowance2_[s.global[k]]
+                                                                 : std::numeric_limits<double>::infinity());
+            }
             std::vector<keyed_history> mine, mine_on_walls;
             for (const keyed_history& e : touching)
                 if (needed[t][e.i] != 0 && needed[t][e.j] != 0) mine.push_back({local_of[e.i], local_of[e.j], e.h});
@@ -759,6 +887,8 @@ private:
     std::size_t breaks_booked_ = 0;
     std::vector<std::uint8_t> wall_force_from_;  // a slab's scene: its owned particles
     std::unique_ptr<decomposition> slabs_;       // options_.threads > 1 and decomposable() only
+    std::vector<vec3> split_positions_;          // at the last split, m
+    std::vector<double> ghost_allowance2_;       // of the last split, m^2
     std::vector<bond_break> merged_;             // merge_breaks()'s workspace
     std::vector<std::size_t> merged_at_;
 };

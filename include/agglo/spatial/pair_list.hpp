@@ -108,19 +108,6 @@ public:
         return true;
     }
 
-    // Whether update() would rebuild for these positions.
-    template <class Positions>
-    [[nodiscard]] bool would_rebuild(const Positions& positions) const {
-        return !built_ || std::ranges::size(positions) != reference_.size() || moved_beyond_allowance(positions);
-    }
-    // The most a widened particle's allowance may be, m (>= skin/2; none by default): so that no particle moves
-    // further than `limit` between builds, which a scene split between threads relies on for its ghosts. From the
-    // next build on.
-    void limit_allowance(double limit) {
-        require_closed("allowance limit", limit, 0.5 * skin_, std::numeric_limits<double>::infinity());
-        allowance_limit_ = limit;
-    }
-
     // Unconditional rebuild, keeping the history of every pair that remains a candidate.
     template <class Positions, class Radii>
     void rebuild(const Positions& positions, const Radii& radii) {
@@ -382,7 +369,7 @@ private:
                 if (!(gap < own) || (xa - reference_[b]).squaredNorm() < reach * reach) continue;
                 candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
             }
-            const double widened = std::min(0.5 * own * (1.0 - 1e-9), allowance_limit_);
+            const double widened = 0.5 * own * (1.0 - 1e-9);
             allowance2_[a] = widened * widened;
         }
     }
@@ -453,7 +440,6 @@ private:
     }
 
     double skin_;
-    double allowance_limit_ = std::numeric_limits<double>::infinity();  // m
     bool built_ = false;
     std::uint64_t rebuilds_ = 0;
     std::vector<vec3> reference_;

@@ -1,7 +1,8 @@
 // What a scene stepped on several threads synchronises with: a barrier that spins (a DEM step takes tens of
 // microseconds, a wake-up through the kernel about as long) and sleeps on its atomic only after about a
 // millisecond, so that threads left waiting between runs cost no CPU; and buffers on cache lines of their own, so
-// that what one thread writes shares no line with anything another thread touches. Cost: a barrier is one atomic
+// that what one thread writes shares no line with anything another thread touches, and a prefetch for writing.
+// Cost: a barrier is one atomic
 // addition per thread and the last one's release; bench_decomposition measures the step it serves.
 #pragma once
 
@@ -45,6 +46,17 @@ private:
     alignas(64) std::atomic<unsigned> arrived_{0};
     alignas(64) std::atomic<unsigned> generation_{0};
 };
+
+// Asks for the lines of [begin, begin + count) in the state that writing needs: PREFETCHW (0F 0D /1), which
+// processors without it execute as a no-op; in assembly, since the compiler takes a prefetch for a statement without
+// effect and drops a function of nothing else.
+inline void prefetch_for_writing(const double* begin, std::size_t count) noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+    for (std::size_t k = 0; k < count; k += 8) asm volatile("prefetchw %0" : : "m"(begin[k]));
+#else
+    for (std::size_t k = 0; k < count; k += 8) __builtin_prefetch(begin + k, 1, 3);
+#endif
+}
 
 // Doubles on cache lines of their own.
 class line_buffer {
