@@ -708,7 +708,7 @@ private:
     // particles it widens (see ghost_allowance_skins). A widened particle's gap to its ghost_neighbours-th nearest
     // (a pass over all particles: a few dozen passes per split at most) is shortened by a relative 1e-9, so that the
     // bound holds in floating point.
-    std::vector<std::uint32_t> choose_ghost_allowances() {
+    std::vector<std::uint32_t> choose_ghost_allowances(std::span<const index_pair> near) {
         const std::size_t n = state_.size();
         const auto x = state_.positions();
         const auto r = state_.radii();
@@ -719,6 +719,14 @@ private:
                 const double d2 = (x[i] - split_positions_[i]).squaredNorm();
                 if (d2 > options_.skin * options_.skin) moved.emplace_back(d2, static_cast<std::uint32_t>(i));
             }
+        // One with ghost_neighbours others within the common allowance's reach is not widened: its gap to the
+        // farthest of them is below twice the common allowance.
+        std::vector<std::uint32_t> neighbours(n, 0);
+        for (const index_pair& p : near) {
+            ++neighbours[p.i];
+            ++neighbours[p.j];
+        }
+        std::erase_if(moved, [&](const auto& m) { return neighbours[m.second] >= ghost_neighbours; });
         const std::size_t kept = std::min(max_widened_ghosts, moved.size());
         std::partial_sort(moved.begin(), moved.begin() + static_cast<std::ptrdiff_t>(kept), moved.end(),
                           [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
@@ -764,9 +772,9 @@ private:
                          [&](std::uint32_t a, std::uint32_t b) { return x[a][axis] < x[b][axis]; });
         d.owner.resize(n);
         for (std::size_t rank = 0; rank < n; ++rank) d.owner[order[rank]] = static_cast<std::uint32_t>(rank * count / n);
-        const std::vector<std::uint32_t> widened = choose_ghost_allowances();
         pair_list<> reach(2.0 * ghost_allowance_skins * options_.skin);
         reach.rebuild(x, r);
+        const std::vector<std::uint32_t> widened = choose_ghost_allowances(reach.pairs());
 
         std::vector<std::vector<std::uint8_t>> needed(count, std::vector<std::uint8_t>(n, 0));
         for (std::size_t p = 0; p < n; ++p) needed[d.owner[p]][p] = 1;
