@@ -46,6 +46,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -404,8 +405,10 @@ private:
                         if (stopping_.load(std::memory_order_relaxed)) return;
                         if (next_ == task::step)
                             run(t);
-                        else
+                        else if (next_ == task::check)
                             check(t);
+                        else
+                            do_job(t);
                     }
                 });
         }
@@ -417,6 +420,24 @@ private:
         void step() {
             barrier_.arrive_and_wait();
             run(0);
+        }
+        // f(t) for every slab t, each on its own thread (all on this one before start()); the first exception, in slab
+        // order, rethrown once all are done. Call after wait_idle().
+        template <class F>
+        void for_each_slab(F&& f) {
+            for (slab& s : slabs) s.failure = nullptr;
+            if (workers_.empty()) {
+                for (std::size_t t = 0; t < slabs.size(); ++t) f(t);
+                return;
+            }
+            job_ = [&f](std::size_t t) { f(t); };
+            next_ = task::job;
+            barrier_.arrive_and_wait();
+            do_job(0);
+            next_ = task::step;
+            job_ = nullptr;
+            for (const slab& s : slabs)
+                if (s.failure) std::rethrow_exception(s.failure);
         }
         // Each slab's kinetic energy and finiteness, each on its own thread. Call after wait_idle().
         void check_slabs() {
@@ -472,6 +493,14 @@ private:
                 for (int d = 0; d < 3; ++d) w[g.local][d] = in[6 + d];
             }
         }
+        void do_job(std::size_t t) {
+            try {
+                job_(t);
+            } catch (...) {
+                slabs[t].failure = std::current_exception();
+            }
+            barrier_.arrive_and_wait();
+        }
         void check(std::size_t t) {
             slab& s = slabs[t];
             const particle_state<true>& p = s.scene->state_;
@@ -492,8 +521,9 @@ private:
             barrier_.arrive_and_wait();
         }
 
-        enum class task : std::uint8_t { step, check };
+        enum class task : std::uint8_t { step, check, job };
         task next_ = task::step;  // what the workers do past the next start
+        std::function<void(std::size_t)> job_;
         mutable detail::spin_barrier barrier_;
         std::vector<std::thread> workers_;
         std::atomic<bool> stopping_{false};
@@ -792,66 +822,11 @@ private:
 
         d.slabs.clear();
         d.slabs.resize(count);
-        std::vector<std::uint32_t> local_of(n);
-        std::vector<std::uint32_t> export_offset(n, std::numeric_limits<std::uint32_t>::max());
-        bonded_dem_options one_thread = options_;
-        one_thread.threads = 1;
-        for (std::size_t t = 0; t < count; ++t) {
-            slab& s = d.slabs[t];
+        for (std::size_t t = 0; t < count; ++t)
             for (std::size_t p = 0; p < n; ++p)
-                if (needed[t][p] != 0) {
-                    local_of[p] = static_cast<std::uint32_t>(s.global.size());
-                    s.global.push_back(static_cast<std::uint32_t>(p));
-                }
-            const std::size_t m = s.global.size();
-            particle_state<true> part;
-            part.resize(m);
-            for (std::size_t k = 0; k < m; ++k) {
-                const std::uint32_t g = s.global[k];
-                part.positions()[k] = x[g];
-                part.velocities()[k] = state_.velocities()[g];
-                part.forces()[k] = state_.forces()[g];
-                part.inverse_masses()[k] = state_.inverse_masses()[g];
-                part.radii()[k] = r[g];
-                part.angular_velocities()[k] = state_.angular_velocities()[g];
-                part.torques()[k] = state_.torques()[g];
-                part.inverse_inertias()[k] = state_.inverse_inertias()[g];
-            }
-            std::vector<std::size_t> kept;
-            for (std::size_t k = 0; k < bonds_.size(); ++k)
-                if (d.owner[bonds_.first(k)] == t || d.owner[bonds_.second(k)] == t) kept.push_back(k);
-            s.scene = std::make_unique<bonded_dem>(std::move(part), materials_, walls_,
-                                                   detail::bond_state_access::subset(bonds_, kept, local_of),
-                                                   one_thread, law_, bond_law_);
-            bonded_dem& scene = *s.scene;
-            scene.integrator_.set_dt(dt());
-            scene.integrator_.restore(time(), steps(), integrator_.previous_dt());
-            scene.wall_force_from_.assign(m, 0);
-            for (std::size_t k = 0; k < m; ++k) scene.wall_force_from_[k] = d.owner[s.global[k]] == t ? 1 : 0;
-            for (std::size_t k = 0; k < m; ++k) {
-                s.anchors.push_back(x[s.global[k]]);
-                s.allowance2.push_back(d.owner[s.global[k]] == t ? ghost_allowance2_[s.global[k]]
-                                                                 : std::numeric_limits<double>::infinity());
-            }
-            std::vector<keyed_history> mine, mine_on_walls;
-            for (const keyed_history& e : touching)
-                if (needed[t][e.i] != 0 && needed[t][e.j] != 0) mine.push_back({local_of[e.i], local_of[e.j], e.h});
-            for (const keyed_history& e : on_walls)
-                if (needed[t][e.j] != 0) mine_on_walls.push_back({e.i, local_of[e.j], e.h});
-            scene.set_histories(mine, mine_on_walls);
-            const contact_energy_ledger& whole = account_.ledger();
-            if (!whole.particles.empty()) {
-                contact_energy_ledger& part_ledger = scene.account_.ledger();
-                part_ledger.particles.assign(m, {});
-                part_ledger.storing.assign(m, 0);
-                for (std::size_t k = 0; k < m; ++k) {
-                    if (d.owner[s.global[k]] != t) continue;
-                    part_ledger.particles[k] = whole.particles[s.global[k]];
-                    part_ledger.storing[k] = whole.storing[s.global[k]];
-                }
-            }
-        }
+                if (needed[t][p] != 0) d.slabs[t].global.push_back(static_cast<std::uint32_t>(p));
         // A particle is exported once, whichever slabs hold it as a ghost; its owner's buffer lists it in order.
+        std::vector<std::uint32_t> export_offset(n, std::numeric_limits<std::uint32_t>::max());
         for (std::size_t t = 0; t < count; ++t)
             for (const std::uint32_t g : d.slabs[t].global)
                 if (d.owner[g] != t && export_offset[g] == std::numeric_limits<std::uint32_t>::max()) {
@@ -871,10 +846,74 @@ private:
             std::sort(s.ghosts.begin(), s.ghosts.end(), [](const ghost_source& a, const ghost_source& b) {
                 return a.owner != b.owner ? a.owner < b.owner : a.offset < b.offset;
             });
-            s.exports.resize(exported_doubles * s.exported.size());
         }
+        // Each slab's scene built on the thread that steps it, so that its arrays start in that core's cache.
+        d.for_each_slab([&](std::size_t t) { build_slab(t, needed[t], touching, on_walls); });
         d.particles_stale = d.bonds_stale = d.ledger_stale = false;
         d.contacts_stale = true;
+    }
+
+    // Slab t's scene from the whole scene's views: `needed` flags its particles (its global list already made).
+    void build_slab(std::size_t t, const std::vector<std::uint8_t>& needed, const std::vector<keyed_history>& touching,
+                    const std::vector<keyed_history>& on_walls) {
+        decomposition& d = *slabs_;
+        slab& s = d.slabs[t];
+        const std::size_t n = state_.size(), m = s.global.size();
+        const auto x = state_.positions();
+        std::vector<std::uint32_t> local_of(n);
+        for (std::size_t k = 0; k < m; ++k) local_of[s.global[k]] = static_cast<std::uint32_t>(k);
+        particle_state<true> part;
+        part.resize(m);
+        for (std::size_t k = 0; k < m; ++k) {
+            const std::uint32_t g = s.global[k];
+            part.positions()[k] = x[g];
+            part.velocities()[k] = state_.velocities()[g];
+            part.forces()[k] = state_.forces()[g];
+            part.inverse_masses()[k] = state_.inverse_masses()[g];
+            part.radii()[k] = state_.radii()[g];
+            part.angular_velocities()[k] = state_.angular_velocities()[g];
+            part.torques()[k] = state_.torques()[g];
+            part.inverse_inertias()[k] = state_.inverse_inertias()[g];
+        }
+        std::vector<std::size_t> kept;
+        for (std::size_t k = 0; k < bonds_.size(); ++k)
+            if (d.owner[bonds_.first(k)] == t || d.owner[bonds_.second(k)] == t) kept.push_back(k);
+        bonded_dem_options one_thread = options_;
+        one_thread.threads = 1;
+        s.scene = std::make_unique<bonded_dem>(std::move(part), materials_, walls_,
+                                               detail::bond_state_access::subset(bonds_, kept, local_of), one_thread,
+                                               law_, bond_law_);
+        bonded_dem& scene = *s.scene;
+        scene.integrator_.set_dt(dt());
+        scene.integrator_.restore(time(), steps(), integrator_.previous_dt());
+        scene.wall_force_from_.assign(m, 0);
+        s.anchors.resize(m);
+        s.allowance2.resize(m);
+        for (std::size_t k = 0; k < m; ++k) {
+            const std::uint32_t g = s.global[k];
+            const bool owned = d.owner[g] == t;
+            scene.wall_force_from_[k] = owned ? 1 : 0;
+            s.anchors[k] = x[g];
+            s.allowance2[k] = owned ? ghost_allowance2_[g] : std::numeric_limits<double>::infinity();
+        }
+        std::vector<keyed_history> mine, mine_on_walls;
+        for (const keyed_history& e : touching)
+            if (needed[e.i] != 0 && needed[e.j] != 0) mine.push_back({local_of[e.i], local_of[e.j], e.h});
+        for (const keyed_history& e : on_walls)
+            if (needed[e.j] != 0) mine_on_walls.push_back({e.i, local_of[e.j], e.h});
+        scene.set_histories(mine, mine_on_walls);
+        const contact_energy_ledger& whole = account_.ledger();
+        if (!whole.particles.empty()) {
+            contact_energy_ledger& part_ledger = scene.account_.ledger();
+            part_ledger.particles.assign(m, {});
+            part_ledger.storing.assign(m, 0);
+            for (std::size_t k = 0; k < m; ++k) {
+                if (d.owner[s.global[k]] != t) continue;
+                part_ledger.particles[k] = whole.particles[s.global[k]];
+                part_ledger.storing[k] = whole.storing[s.global[k]];
+            }
+        }
+        s.exports.resize(exported_doubles * s.exported.size());
     }
 
     bonded_dem_options options_;
