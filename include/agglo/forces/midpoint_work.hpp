@@ -156,32 +156,48 @@ struct midpoint_losses {
     double rolling = 0.0;
 };
 
-// Call after leapfrog::step with the forces and torques of the step still in the state; `kick` is the step's kick
-// (dt, or dt / 2 for the first step) and rolling_energy_change the change of the rolling springs' stored energy.
-template <RotationalState S>
-[[nodiscard]] midpoint_losses contact_losses_midpoint(S& state, const dissipative_contact_terms& terms, double dt,
-                                                      double kick, double rolling_energy_change = 0.0) {
+namespace detail {
+// acted(i, v(t), w(t)) for each particle the contacts acted on, with its mid-step velocity and spin, and idle(i) for
+// the others.
+template <RotationalState S, class Acted, class Idle>
+void for_each_midpoint(S& state, const dissipative_contact_terms& terms, double kick, Acted&& acted, Idle&& idle) {
     auto v = state.velocities();
     auto w = state.angular_velocities();
     auto f = state.forces();
     auto t = state.torques();
     auto inverse_mass = state.inverse_masses();
     auto inverse_inertia = state.inverse_inertias();
+    for (std::size_t i = 0; i < terms.size(); ++i) {
+        if (terms.acted[i] == 0) {
+            idle(i);
+            continue;
+        }
+        acted(i, vec3(vec3(v[i]) - (0.5 * kick * inverse_mass[i]) * vec3(f[i])),
+              vec3(vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i])));
+    }
+}
+}  // namespace detail
+
+// Call after leapfrog::step with the forces and torques of the step still in the state; `kick` is the step's kick
+// (dt, or dt / 2 for the first step) and rolling_energy_change the change of the rolling springs' stored energy.
+template <RotationalState S>
+[[nodiscard]] midpoint_losses contact_losses_midpoint(S& state, const dissipative_contact_terms& terms, double dt,
+                                                      double kick, double rolling_energy_change = 0.0) {
     double damping = 0.0, slip = 0.0, rolling = 0.0;
     contact_energy_terms sums;
-    for (std::size_t i = 0; i < terms.size(); ++i) {
-        if (terms.acted[i] == 0) continue;
-        const vec3 velocity = vec3(v[i]) - (0.5 * kick * inverse_mass[i]) * vec3(f[i]);
-        const vec3 spin = vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i]);
-        damping += terms.damping_force[i].dot(velocity) + terms.damping_torque[i].dot(spin);
-        slip += terms.slip_force[i].dot(velocity) + terms.slip_torque[i].dot(spin);
-        rolling += terms.rolling_torque[i].dot(spin);
-        const contact_energy_terms& e = terms.energy[i];
-        sums.damping_spring_change += e.damping_spring_change;
-        sums.slip_spring_change += e.slip_spring_change;
-        sums.damping_wall_power += e.damping_wall_power;
-        sums.slip_wall_power += e.slip_wall_power;
-    }
+    detail::for_each_midpoint(
+        state, terms, kick,
+        [&](std::size_t i, const vec3& velocity, const vec3& spin) {
+            damping += terms.damping_force[i].dot(velocity) + terms.damping_torque[i].dot(spin);
+            slip += terms.slip_force[i].dot(velocity) + terms.slip_torque[i].dot(spin);
+            rolling += terms.rolling_torque[i].dot(spin);
+            const contact_energy_terms& e = terms.energy[i];
+            sums.damping_spring_change += e.damping_spring_change;
+            sums.slip_spring_change += e.slip_spring_change;
+            sums.damping_wall_power += e.damping_wall_power;
+            sums.slip_wall_power += e.slip_wall_power;
+        },
+        [](std::size_t) {});
     // The kinetic energy changes by F . v(t) x kick exactly; the walls move by v_wall dt.
     return {sums.damping_wall_power * dt - damping * kick - sums.damping_spring_change,
             sums.slip_wall_power * dt - slip * kick - sums.slip_spring_change, -rolling * kick - rolling_energy_change};
@@ -193,41 +209,34 @@ template <RotationalState S>
 template <RotationalState S>
 void book_contact_losses_midpoint(S& state, const dissipative_contact_terms& terms, double dt, double kick,
                                   contact_energy_ledger& ledger) {
-    auto v = state.velocities();
-    auto w = state.angular_velocities();
-    auto f = state.forces();
-    auto t = state.torques();
-    auto inverse_mass = state.inverse_masses();
-    auto inverse_inertia = state.inverse_inertias();
     const std::size_t n = terms.size();
     if (ledger.particles.size() != n) {
         ledger.particles.resize(n);
         ledger.storing.resize(n, 1);
     }
-    for (std::size_t i = 0; i < n; ++i) {
-        contact_energy_ledger::entry& entry = ledger.particles[i];
-        if (terms.acted[i] == 0) {
-            if (ledger.storing[i] != 0) {
-                entry.normal_elastic = entry.tangential_elastic = entry.rolling_elastic = 0.0;
-                ledger.storing[i] = 0;
-            }
-            continue;
-        }
-        const vec3 velocity = vec3(v[i]) - (0.5 * kick * inverse_mass[i]) * vec3(f[i]);
-        const vec3 spin = vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i]);
-        const contact_energy_terms& e = terms.energy[i];
-        entry.damping += e.damping_wall_power * dt -
-                         (terms.damping_force[i].dot(velocity) + terms.damping_torque[i].dot(spin)) * kick -
-                         e.damping_spring_change;
-        entry.slip += e.slip_wall_power * dt -
-                      (terms.slip_force[i].dot(velocity) + terms.slip_torque[i].dot(spin)) * kick -
-                      e.slip_spring_change;
-        entry.rolling_work -= terms.rolling_torque[i].dot(spin) * kick;
-        entry.normal_elastic = e.normal_elastic;
-        entry.tangential_elastic = e.tangential_elastic;
-        entry.rolling_elastic = e.rolling_elastic;
-        ledger.storing[i] = 1;
-    }
+    detail::for_each_midpoint(
+        state, terms, kick,
+        [&](std::size_t i, const vec3& velocity, const vec3& spin) {
+            contact_energy_ledger::entry& entry = ledger.particles[i];
+            const contact_energy_terms& e = terms.energy[i];
+            entry.damping += e.damping_wall_power * dt -
+                             (terms.damping_force[i].dot(velocity) + terms.damping_torque[i].dot(spin)) * kick -
+                             e.damping_spring_change;
+            entry.slip += e.slip_wall_power * dt -
+                          (terms.slip_force[i].dot(velocity) + terms.slip_torque[i].dot(spin)) * kick -
+                          e.slip_spring_change;
+            entry.rolling_work -= terms.rolling_torque[i].dot(spin) * kick;
+            entry.normal_elastic = e.normal_elastic;
+            entry.tangential_elastic = e.tangential_elastic;
+            entry.rolling_elastic = e.rolling_elastic;
+            ledger.storing[i] = 1;
+        },
+        [&](std::size_t i) {
+            if (ledger.storing[i] == 0) return;
+            contact_energy_ledger::entry& entry = ledger.particles[i];
+            entry.normal_elastic = entry.tangential_elastic = entry.rolling_elastic = 0.0;
+            ledger.storing[i] = 0;
+        });
 }
 
 }  // namespace agglo
