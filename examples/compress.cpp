@@ -238,7 +238,7 @@ int main(int argc, char** argv) {
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints (0: none)", &o.checkpoint_interval);
     cli.option("--threads", "N", "threads of the run, [1, 1024]: the scene is split into as many slabs, stepped side "
                "by side; the results are the same bits for any count, and a checkpoint resumes on any count "
-               "(docs/benchmarks.md, \"The scene on slabs\": 1.3 times the speed of one thread for the main job "
+               "(docs/benchmarks.md, \"The scene on slabs\": 1.4 times the speed of one thread for the main job "
                "on two cores)", &o.threads);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     try {

@@ -17,7 +17,7 @@
 //
 // Threads (options.threads > 1): the scene is split into slabs of equal particle counts along its longest axis,
 // one per thread, each stepped by a scene of its own (this class, on one thread) that holds the slab's particles
-// and their ghosts (the other slabs' particles bonded to them or within ghost_skin of them), numbered in the global
+// and their ghosts (the other slabs' particles bonded to them or within their ghost allowances), numbered in the global
 // order, the bonds with an owned end and its own pair and wall lists. After its step each thread writes the
 // particles others hold as ghosts to a buffer of its own (positions, velocities, spins) and, past one barrier,
 // reads its ghosts from their owners' buffers: no thread touches another's arrays, so each keeps its particles on
@@ -27,9 +27,10 @@
 // particle has a ghost allowance, as a pair list's particles have a displacement allowance: a particle is a ghost
 // of every slab with a particle nearer than their two allowances, and the split is made again, from the whole
 // scene, before the first step at which some particle is further than its allowance from where it was at the
-// split; so every particle that can touch an owned one is among the ghosts. The allowance is two skins, and for the
-// few particles that moved furthest since the last split (debris) half the gap to their ninth nearest particle when
-// that is more, so that a lone fast particle does not split the scene every few steps. The scene's whole views
+// split; so every particle that can touch an owned one is among the ghosts. The allowance is two skins (more while
+// splits come quickly, ghost_allowance_skins), and for the few particles that moved furthest since the last split
+// (debris) half the gap to their ninth nearest particle when that is more, so that a lone fast particle does not
+// split the scene every few steps. The scene's whole views
 // (state(), bonds(), pairs(), account()) are brought up to date from the slabs when asked. Scenes this does not
 // cover (contacts excluded across bonds, a bond law that dissipates, fewer than 16 particles per thread) run the
 // laws' loops on a thread pool instead, also with the one-thread bits (core/thread_pool.hpp).
@@ -314,8 +315,11 @@ public:
     // A particle's ghost allowance, in skins of the pair lists (see the header), and how many of those that moved
     // furthest since the last split get half the gap to their ghost_neighbours-th nearest particle instead when
     // that is more. Two skins make the split rarer than a pair list's rebuild (half a skin) at the cost of a
-    // thicker layer of ghosts.
-    static constexpr double ghost_allowance_skins = 2.0;
+    // thicker layer of ghosts; when splits come within quick_split steps of each other (the particles a breakage
+    // throws), the allowance doubles at each, up to widest_ghost_allowance_skins, and halves back after
+    // slow_split steps without one.
+    static constexpr double ghost_allowance_skins = 2.0, widest_ghost_allowance_skins = 8.0;
+    static constexpr std::uint64_t quick_split = 500, slow_split = 20000;
     static constexpr std::size_t max_widened_ghosts = 64, ghost_neighbours = 9;
 
 private:
@@ -742,7 +746,7 @@ private:
         const std::size_t n = state_.size();
         const auto x = state_.positions();
         const auto r = state_.radii();
-        const double common = ghost_allowance_skins * options_.skin;
+        const double common = ghost_skins_ * options_.skin;
         std::vector<std::pair<double, std::uint32_t>> moved;
         if (split_positions_.size() == n)
             for (std::size_t i = 0; i < n; ++i) {
@@ -802,7 +806,11 @@ private:
                          [&](std::uint32_t a, std::uint32_t b) { return x[a][axis] < x[b][axis]; });
         d.owner.resize(n);
         for (std::size_t rank = 0; rank < n; ++rank) d.owner[order[rank]] = static_cast<std::uint32_t>(rank * count / n);
-        pair_list<> reach(2.0 * ghost_allowance_skins * options_.skin);
+        const std::uint64_t since = steps() - last_split_;
+        if (d.splits > 1 && since < quick_split) ghost_skins_ = std::min(2.0 * ghost_skins_, widest_ghost_allowance_skins);
+        if (since > slow_split) ghost_skins_ = std::max(0.5 * ghost_skins_, ghost_allowance_skins);
+        last_split_ = steps();
+        pair_list<> reach(2.0 * ghost_skins_ * options_.skin);
         reach.rebuild(x, r);
         const std::vector<std::uint32_t> widened = choose_ghost_allowances(reach.pairs());
 
@@ -935,6 +943,8 @@ private:
     std::vector<std::uint8_t> wall_force_from_;  // a slab's scene: its owned particles
     std::unique_ptr<decomposition> slabs_;       // options_.threads > 1 and decomposable() only
     std::vector<vec3> split_positions_;          // at the last split, m
+    double ghost_skins_ = ghost_allowance_skins;  // the common ghost allowance now, in skins
+    std::uint64_t last_split_ = 0;                // the step of the last split
     std::vector<double> ghost_allowance2_;       // of the last split, m^2
     std::vector<bond_break> merged_;             // merge_breaks()'s workspace
     std::vector<std::size_t> merged_at_;
