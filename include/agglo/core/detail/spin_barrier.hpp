@@ -2,8 +2,8 @@
 // microseconds, a wake-up through the kernel about as long) and sleeps on its atomic only after about a
 // millisecond, so that threads left waiting between runs cost no CPU; and buffers on cache lines of their own, so
 // that what one thread writes shares no line with anything another thread touches, and a prefetch for writing.
-// Cost: a barrier is one atomic
-// addition per thread and the last one's release; bench_decomposition measures the step it serves.
+// Cost: a barrier is one atomic addition per thread and the last one's release; bench_decomposition and
+// docs/benchmarks.md ("The scene on slabs") measure the steps it serves.
 #pragma once
 
 #include <atomic>
