@@ -7,6 +7,8 @@
 //   pair_list_debris   pair_list::update, rebuilds included, while the 30 outermost particles fly out and back
 //                      at 5 to 30 m/s (debris after a breakage) and the rest stay: the list's own rebuild rule
 //                      against its per-step cost                                        ns per particle-step
+//   pair_list_flung    pair_list::rebuild with a tenth of the particles flung 1 to 60 mm out, each rebuild 55
+//                      steps of 5 to 30 m/s from the last (the scene after a breakage)  ns per particle
 //   wall_contacts      accumulate_wall_forces of the full law on the particles pressed 0.1 mm into two walls,
 //                      list update included                                            ns per wall contact
 //   leapfrog_step      one leapfrog step of a rotational state with no forces          ns per particle
@@ -150,6 +152,34 @@ int main(int argc, char** argv) {
         }));
         const double steps_per_debris_rebuild =
             static_cast<double>(debris_steps) / static_cast<double>(debris_pairs.rebuilds() - rebuilds_before);
+
+        // A tenth of the particles (the outermost) flung 1 to 60 mm out, as the default run leaves them after its
+        // breakage (its box then spans 13 by 9 cm), and rebuilt 55 steps of 5 to 30 m/s later and back.
+        const std::size_t scattered = spheres.size() / 10;
+        std::vector<std::size_t> by_distance(spheres.size());
+        for (std::size_t i = 0; i < by_distance.size(); ++i) by_distance[i] = i;
+        std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(scattered),
+                          by_distance.end(), [&](std::size_t a, std::size_t b) {
+                              return (spheres.centres[a] - centre).squaredNorm() >
+                                     (spheres.centres[b] - centre).squaredNorm();
+                          });
+        std::vector<agglo::vec3> flung = spheres.centres;
+        for (std::size_t k = 0; k < scattered; ++k) {
+            const double fraction = static_cast<double>(k) / static_cast<double>(scattered - 1);
+            const agglo::vec3 outward = (spheres.centres[by_distance[k]] - centre).normalized();
+            flung[by_distance[k]] += (1e-3 + 59e-3 * fraction) * outward;
+        }
+        std::vector<agglo::vec3> flung_later = flung;
+        for (std::size_t k = 0; k < scattered; ++k) {
+            const double speed = 5.0 + 25.0 * static_cast<double>(k) / static_cast<double>(scattered - 1);
+            flung_later[by_distance[k]] += (55.0 * debris_dt * speed) * (flung[by_distance[k]] - centre).normalized();
+        }
+        agglo::pair_list<agglo::history_of<law_type>> scattered_pairs(skin);
+        bool later = false;
+        results.push_back(time_kernel("pair_list_flung", n, 10 * scale, repeats, [&] {
+            scattered_pairs.rebuild(later ? flung_later : flung, state.radii());
+            later = !later;
+        }));
 
         // Two walls pressed 0.1 mm (0.4 small radii) into the top and the bottom of the agglomerate, so that tens of
         // particles touch each, as under load.

@@ -6,6 +6,7 @@
 #include <agglo/core/vec.hpp>
 #include <agglo/spatial/pair_list.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <set>
 #include <utility>
@@ -187,4 +188,70 @@ TEST_CASE("pair_list: debris flying into a cluster widens its allowance, rebuild
     CHECK(debris_meetings > 20);
     CHECK(uniform_rebuilds > 250);
     CHECK(4 * pairs.rebuilds() < uniform_rebuilds);
+}
+
+TEST_CASE("pair_list: debris widened build after build keeps every left-out pair as far apart as its skins") {
+    // A shaken cluster and eight lone spheres: five flying at it from 6 to 9 mm away at 20 to 40 m/s, one flying
+    // away from everything at 30 m/s, and two, A and B, above it on one vertical, flying at each other at 20 m/s
+    // each: B starts 3.3 mm from A, beyond A's nine nearest (the cluster's top, 2.7 mm below A), so that A keeps
+    // its skin from build to build while B closes in; a skin that lost only A's own displacement, and not the
+    // furthest any sphere moved, would pass B's gap after some 38 builds. The list is rebuilt at least every 8
+    // steps (1.3 to 2.6 skins/4 of flight: the lone spheres are always widened). After every build, every pair the
+    // list left out must be at least as far apart (gap at the build's positions) as both its spheres' skins (twice
+    // their allowances), so that the two allowances never add up to more than the gap: the bound that no contact
+    // can be missed rests on, checked by brute force over all pairs, whether or not the spheres ever meet.
+    agglo::rng g(2027);
+    const std::size_t cluster = 200, n = cluster + 8, lone = cluster + 5, a = cluster + 6, b = cluster + 7;
+    std::vector<agglo::vec3> x(n), v(n);
+    std::vector<double> r(n, 1e-4);
+    for (std::size_t i = 0; i < cluster; ++i) {
+        x[i] = agglo::vec3(g.uniform(-1e-3, 1e-3), g.uniform(-1e-3, 1e-3), g.uniform(-1e-3, 1e-3));
+        r[i] = g.uniform(1e-4, 3e-4);
+        v[i] = 0.01 * g.in_unit_ball();
+    }
+    for (std::size_t i = cluster; i < lone; ++i) {
+        const agglo::vec3 direction = g.in_unit_ball().normalized();
+        x[i] = g.uniform(6e-3, 9e-3) * direction;
+        v[i] = -g.uniform(20.0, 40.0) * direction;
+    }
+    x[lone] = agglo::vec3(-7e-3, 0.0, 0.0);
+    v[lone] = agglo::vec3(-30.0, 0.0, 0.0);
+    x[a] = agglo::vec3(0.0, 0.0, 4.0e-3);
+    v[a] = agglo::vec3(0.0, 0.0, 20.0);
+    x[b] = agglo::vec3(0.0, 0.0, 7.5e-3);
+    v[b] = agglo::vec3(0.0, 0.0, -20.0);
+    const double dt = 1e-7, skin = 5e-5;
+    agglo::pair_list<> pairs(skin);
+    std::size_t builds = 0, lone_checks = 0, left_out_checked = 0;
+    for (int step = 0; step < 3000; ++step) {
+        bool built = step % 8 == 0;
+        if (built)
+            pairs.rebuild(x, r);
+        else
+            built = pairs.update(x, r);
+        if (!built) {
+            for (std::size_t i = 0; i < n; ++i) x[i] += dt * v[i];
+            continue;
+        }
+        ++builds;
+        std::set<std::uint64_t> listed;
+        for (std::size_t k = 0; k < pairs.size(); ++k) listed.insert(key(pairs[k].i, pairs[k].j));
+        for (std::uint32_t i = 0; i < n; ++i)
+            for (std::uint32_t j = i + 1; j < n; ++j) {
+                if (listed.count(key(i, j)) == 1) continue;
+                const double gap = (x[i] - x[j]).norm() - r[i] - r[j];
+                REQUIRE(gap >= 2.0 * std::max(pairs.allowance(i), pairs.allowance(j)));
+                ++left_out_checked;
+            }
+        // Millimetres from the rest: its allowance stays far above skin/2 build after build.
+        if (step > 100) {
+            CHECK(pairs.allowance(lone) > 10.0 * skin);
+            ++lone_checks;
+        }
+        for (std::size_t i = 0; i < n; ++i) x[i] += dt * v[i];
+    }
+    INFO("builds " << builds);
+    CHECK(builds >= 375);
+    CHECK(lone_checks > 350);
+    CHECK(left_out_checked > 375 * 20000);
 }

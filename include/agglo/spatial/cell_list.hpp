@@ -2,7 +2,7 @@
 // unordered pair of points in the same or face/edge/corner-adjacent cells exactly once (a half stencil of 13
 // neighbour cells plus the cell itself). Every pair closer than h is visited; pairs up to 2 sqrt(3) h apart may be
 // visited too, so callers filter by distance. Cost per sweep: O(N rho h^3) pairs for number density rho, plus O(1)
-// per cell.
+// per cell that holds a point (the build is O(N + cells)).
 //
 // Cells are numbered x fastest, so the three cells (x-1..x+1, y', z') of a neighbouring row hold consecutive points
 // of the sorted order: the half stencil is swept as 5 contiguous ranges per cell (the cell itself, its +x neighbour
@@ -85,6 +85,9 @@ public:
         order_.resize(n);
         fill_.assign(start_.begin(), start_.end() - 1);
         for (std::size_t i = 0; i < n; ++i) order_[fill_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+        occupied_.clear();
+        for (const std::uint32_t i : order_)
+            if (occupied_.empty() || occupied_.back() != cell_of_[i]) occupied_.push_back(cell_of_[i]);
     }
 
     // Calls visit(i, j) once for every candidate pair (i != j, unordered). Points within one cell come in index
@@ -180,25 +183,22 @@ private:
         // The rows (dy, dz) of the half stencil besides the cell's own row.
         static constexpr std::array<std::array<int, 2>, 4> rows{{{1, 0}, {-1, 1}, {0, 1}, {1, 1}}};
         const std::int64_t nx = dims_[0], ny = dims_[1], nz = dims_[2];
-        for (std::int64_t cz = 0; cz < nz; ++cz)
-            for (std::int64_t cy = 0; cy < ny; ++cy)
-                for (std::int64_t cx = 0; cx < nx; ++cx) {
-                    const std::size_t c = flat(cx, cy, cz);
-                    const std::uint32_t b = start_[c], e = start_[c + 1];
-                    if (b == e) continue;
-                    // The cell itself and its +x neighbour are one contiguous range.
-                    const std::uint32_t row_end = start_[cx + 1 < nx ? c + 2 : c + 1];
-                    for (std::uint32_t a = b; a < e; ++a)
-                        for (std::uint32_t k = a + 1; k < row_end; ++k) visit(name(a), name(k));
-                    const std::int64_t x_lo = std::max<std::int64_t>(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
-                    for (const auto& r : rows) {
-                        const std::int64_t oy = cy + r[0], oz = cz + r[1];
-                        if (oy < 0 || oy >= ny || oz >= nz) continue;
-                        const std::uint32_t ob = start_[flat(x_lo, oy, oz)], oe = start_[flat(x_hi, oy, oz) + 1];
-                        for (std::uint32_t a = b; a < e; ++a)
-                            for (std::uint32_t k = ob; k < oe; ++k) visit(name(a), name(k));
-                    }
-                }
+        for (const std::uint32_t c : occupied_) {
+            const std::int64_t cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+            const std::uint32_t b = start_[c], e = start_[c + 1];
+            // The cell itself and its +x neighbour are one contiguous range.
+            const std::uint32_t row_end = start_[cx + 1 < nx ? c + 2 : c + 1];
+            for (std::uint32_t a = b; a < e; ++a)
+                for (std::uint32_t k = a + 1; k < row_end; ++k) visit(name(a), name(k));
+            const std::int64_t x_lo = std::max<std::int64_t>(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
+            for (const auto& r : rows) {
+                const std::int64_t oy = cy + r[0], oz = cz + r[1];
+                if (oy < 0 || oy >= ny || oz >= nz) continue;
+                const std::uint32_t ob = start_[flat(x_lo, oy, oz)], oe = start_[flat(x_hi, oy, oz) + 1];
+                for (std::uint32_t a = b; a < e; ++a)
+                    for (std::uint32_t k = ob; k < oe; ++k) visit(name(a), name(k));
+            }
+        }
     }
 
     [[nodiscard]] std::array<std::int64_t, 3> cell_coords(const vec3& p) const noexcept {
@@ -223,6 +223,9 @@ private:
     double h_ = 1.0, inv_h_ = 1.0;
     std::array<std::int64_t, 3> dims_{1, 1, 1};
     std::vector<std::uint32_t> cell_of_, start_, fill_, order_;
+    // The cells that hold a point, ascending: a sweep visits them alone, so that after a breakage a grid stretched
+    // by debris over tens of thousands of empty cells costs no more to sweep than the agglomerate's own.
+    std::vector<std::uint32_t> occupied_;
 };
 
 }  // namespace agglo

@@ -21,13 +21,15 @@
 //
 // Cost: update() O(N) per step (the displacement check); a rebuild O(N + P) besides the cell sweep (counting sort by
 // i, insertion sort of each short row, linear merges), plus for each of the at most max_widened particles whose
-// allowance it widens a search of the cells around it (O(N) at worst, for one far from all others);
+// allowance it widens a search of the cells around it (O(N) at worst, for one far from all others), or O(1) for one
+// that keeps its skin from the build before (see widen_allowances);
 // exclude/include O(log P) (amortised O(log E) for the set), and O(P) once at the next force evaluation after any
 // of them, to list the non-excluded pairs for the force driver.
 // Particle indices and radii must stay fixed between builds: call rebuild() after changing either.
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -263,24 +265,35 @@ private:
     }
 
     // The particles whose allowance this build widens: of those that moved more than skin/4 since the last build
-    // (at least half the pace of one that used up skin/2), the max_widened that moved furthest, ties by index.
+    // (at least half the pace of one that used up skin/2) or were widened by it (a build soon after another must
+    // not take a lone fast particle's allowance away), the max_widened that moved furthest, ties by index.
     template <class Positions>
     void choose_widened(const Positions& positions, std::size_t n) {
         widened_.clear();
         if (!built_ || n != reference_.size()) return;
         const double quarter = 0.25 * skin_;
         fast_.clear();
+        double furthest2 = 0.0;
+        std::size_t last = 0;  // into widenings_, by particle
         for (std::size_t i = 0; i < n; ++i) {
             const vec3& p = positions[i];
             const double moved2 = (p - reference_[i]).squaredNorm();
-            if (moved2 > quarter * quarter) fast_.emplace_back(moved2, static_cast<std::uint32_t>(i));
+            furthest2 = std::max(furthest2, moved2);
+            while (last < widenings_.size() && widenings_[last].first < i) ++last;
+            const bool was_widened = last < widenings_.size() && widenings_[last].first == i;
+            if (moved2 > quarter * quarter || was_widened) fast_.emplace_back(moved2, static_cast<std::uint32_t>(i));
         }
+        furthest_move_ = std::sqrt(furthest2);
         const std::size_t kept = std::min(max_widened, fast_.size());
         std::partial_sort(fast_.begin(), fast_.begin() + static_cast<std::ptrdiff_t>(kept), fast_.end(),
                           [](const auto& a, const auto& b) {
                               return a.first > b.first || (a.first == b.first && a.second < b.second);
                           });
-        for (std::size_t k = 0; k < kept; ++k) widened_.push_back(fast_[k].second);
+        widened_moves_.clear();
+        for (std::size_t k = 0; k < kept; ++k) {
+            widened_.push_back(fast_[k].second);
+            widened_moves_.push_back(std::sqrt(fast_[k].first));
+        }
     }
 
     // A widened particle's own skin s_i is its gap |x_i - x_j| - r_i - r_j to its (widened_neighbours + 1)-th
@@ -294,12 +307,29 @@ private:
     // cost no square root. Every particle left out has a gap of at least s_i up to the rounding of the squares
     // (a relative 1e-16), and s_i is shortened by a relative 1e-9 for the allowance, so that the bound holds in
     // floating point.
+    //
+    // A particle widened at the last build too keeps its nearer ones and takes s_i less its own displacement and
+    // the furthest any particle moved since as its skin, while that stays above twice the skin and half what its
+    // last search found: every particle that was at least s_i away is at least that far now (the triangle
+    // inequality). Debris far from the rest then costs no search at each rebuild (after a breakage the searches
+    // were half of a rebuild).
     template <class Radii>
     void widen_allowances(const Radii& radii) {
         const std::size_t n = reference_.size();
         const double half = 0.5 * skin_;
         allowance2_.assign(n, half * half);
-        if (n < 2) return;  // nothing to meet, and no cells were built
+        fresh_widenings_.clear();
+        const auto widen = [&](std::uint32_t a, const widening& w) {
+            const double widened = 0.5 * w.skin * (1.0 - 1e-9);
+            allowance2_[a] = widened * widened;
+            fresh_widenings_.emplace_back(a, w);
+        };
+        const auto keep_widenings = [&] {
+            widenings_.swap(fresh_widenings_);
+            std::sort(widenings_.begin(), widenings_.end(),
+                      [](const auto& p, const auto& q) { return p.first < q.first; });
+        };
+        if (n < 2) return keep_widenings();  // nothing to meet, and no cells were built
         // The heap's front is the farthest of the nearest kept.
         const auto nearer = [](const std::pair<double, std::uint32_t>& p, const std::pair<double, std::uint32_t>& q) {
             return p.first < q.first;
@@ -308,20 +338,38 @@ private:
         if (!widened_.empty())
             for (std::size_t b = 0; b < n; ++b)
                 largest_radius = std::max(largest_radius, static_cast<double>(radii[b]));
-        for (const std::uint32_t a : widened_) {
+        for (std::size_t w = 0; w < widened_.size(); ++w) {
+            const std::uint32_t a = widened_[w];
             const double ra = radii[a];
             const vec3 xa = reference_[a];
-            // The particles of the 27 cells around it are some of all: if widened_neighbours of them lie within
-            // twice the skin, s_i does too, and widening would not repay its pass (a particle of a moving layer).
-            gaps_.clear();
-            cells_.for_each_near(xa, [&](std::uint32_t b) {
-                if (b != a) gaps_.push_back((xa - reference_[b]).norm() - ra - static_cast<double>(radii[b]));
-            });
-            if (gaps_.size() > widened_neighbours) {
-                const auto kth = gaps_.begin() + static_cast<std::ptrdiff_t>(widened_neighbours);
-                std::nth_element(gaps_.begin(), kth, gaps_.end());
-                if (gaps_[widened_neighbours] < 2.0 * skin_) continue;
+            const auto listed = [&](std::uint32_t b) {
+                const double reach = ra + static_cast<double>(radii[b]) + skin_;
+                return (xa - reference_[b]).squaredNorm() < reach * reach;
+            };
+            const auto last = std::lower_bound(widenings_.begin(), widenings_.end(), a,
+                                               [](const auto& p, std::uint32_t i) { return p.first < i; });
+            if (last != widenings_.end() && last->first == a) {
+                widening kept = last->second;
+                kept.skin -= widened_moves_[w] + furthest_move_;
+                if (kept.skin > 2.0 * skin_ && kept.skin >= 0.5 * kept.searched_skin) {
+                    for (std::uint32_t k = 0; k < kept.nearer_count; ++k) {
+                        const std::uint32_t b = kept.nearer[k];
+                        if (!listed(b)) candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
+                    }
+                    widen(a, kept);
+                    continue;
+                }
             }
+            // The particles of the 27 cells around it are some of all: if widened_neighbours + 1 of them lie
+            // within twice the skin, s_i does too, and widening would not repay its pass (a particle of a moving
+            // layer). Counted on squared distances: after a breakage most of the fast particles are such, and
+            // their gaps, taken with a root each and ranked, made a slab's rebuild cost ten of its steps.
+            std::size_t crowding = 0;
+            cells_.for_each_near(xa, [&](std::uint32_t b) {
+                const double reach = 2.0 * skin_ + ra + static_cast<double>(radii[b]);
+                crowding += b != a && (xa - reference_[b]).squaredNorm() < reach * reach;
+            });
+            if (crowding > widened_neighbours) continue;
             nearest_.clear();
             const auto offer = [&](std::size_t b) {
                 if (b == a) return;
@@ -360,18 +408,19 @@ private:
                 nearest_.clear();
                 for (std::size_t b = 0; b < n; ++b) offer(b);
             }
-            const double own = nearest_.size() > widened_neighbours ? nearest_.front().first
-                                                                    : std::numeric_limits<double>::infinity();
-            if (!(own > skin_)) continue;
+            widening fresh;
+            fresh.skin = nearest_.size() > widened_neighbours ? nearest_.front().first
+                                                              : std::numeric_limits<double>::infinity();
+            if (!(fresh.skin > skin_)) continue;
+            fresh.searched_skin = fresh.skin;
             for (const auto& [gap, b] : nearest_) {
-                const double rb = radii[b];
-                const double reach = ra + rb + skin_;
-                if (!(gap < own) || (xa - reference_[b]).squaredNorm() < reach * reach) continue;
-                candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
+                if (!(gap < fresh.skin)) continue;
+                fresh.nearer[fresh.nearer_count++] = b;
+                if (!listed(b)) candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
             }
-            const double widened = 0.5 * own * (1.0 - 1e-9);
-            allowance2_[a] = widened * widened;
+            widen(a, fresh);
         }
+        keep_widenings();
     }
 
     // Counting sort by i, then insertion sort of each row by j: O(P) for the short rows of a contact network.
@@ -445,8 +494,17 @@ private:
     std::vector<vec3> reference_;
     std::vector<double> allowance2_;  // squared, m^2, per particle
     std::vector<std::uint32_t> widened_;
+    std::vector<double> widened_moves_;  // m, since the last build, of each of widened_
+    double furthest_move_ = 0.0;         // m, of any particle since the last build
+    // A widened particle's own skin s_i (m), what its last search found (m), and the particles nearer than it,
+    // which the list holds.
+    struct widening {
+        double skin = 0.0, searched_skin = 0.0;
+        std::array<std::uint32_t, widened_neighbours> nearer{};
+        std::uint32_t nearer_count = 0;
+    };
+    std::vector<std::pair<std::uint32_t, widening>> widenings_, fresh_widenings_;  // by particle, of the last build
     std::vector<std::pair<double, std::uint32_t>> fast_;  // choose_widened's scratch: (moved^2, particle)
-    std::vector<double> gaps_;                            // widen_allowances' scratch, m
     std::vector<std::pair<double, std::uint32_t>> nearest_;  // widen_allowances' heap: (gap, particle)
     cell_list cells_;
     std::vector<index_pair> candidates_, fresh_, pairs_;
