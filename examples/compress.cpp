@@ -12,10 +12,14 @@
 #include <agglo/app/model_io/result_fields.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <system_error>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -39,10 +43,30 @@ struct options {
     double snapshot_interval = 4e-3;  // s; 0 writes none
     double checkpoint_interval = 60;  // s of wall time between checkpoints; 0 writes none
     bool quiet = false;
-    std::uint64_t threads = 1;
+    std::string threads = "1";  // a count, or "auto" (thread_count)
     std::string fingerprint;  // the parsed options that define the run (cli::parser::parsed_values), so that a
                               // resume cannot mix two runs
 };
+
+// Particles a slab should hold at least under --threads auto: the default agglomerate's two slabs hold 623 each
+// (1.45 times one thread's speed on two cores); thinner slabs, whose ghosts are a larger share, were not measured.
+constexpr std::size_t particles_per_auto_thread = 600;
+
+// --threads: a count in [1, 1024], or "auto": the processor's threads, at most one per particles_per_auto_thread
+// particles, at least one.
+unsigned thread_count(const std::string& text, std::size_t particles) {
+    if (text == "auto") {
+        const std::size_t processors = std::max(1u, std::thread::hardware_concurrency());
+        return static_cast<unsigned>(
+            std::clamp<std::size_t>(std::min(processors, particles / particles_per_auto_thread), 1, 1024));
+    }
+    double count = 0.0;
+    const auto [end, failure] = std::from_chars(text.data(), text.data() + text.size(), count);
+    if (failure != std::errc() || end != text.data() + text.size() || count != std::floor(count))
+        throw agglo::invalid_parameter("--threads", "'" + text + "' is neither auto nor a whole number in [1, 1024]");
+    agglo::require_closed("--threads", count, 1.0, 1024.0);
+    return static_cast<unsigned>(count);
+}
 
 // The options whose values differ between the fingerprints of two runs, as "--name A there, B here".
 std::string fingerprint_difference(const std::string& there, const std::string& here) {
@@ -161,11 +185,12 @@ int compress(const agglo::sphere_packing& spheres, const agglo::bond_set& bonds,
     const bool tty = ::isatty(2);
     auto last_print = start;
     if (!o.quiet)
-        fmt::print("{} particles, {} bonds, dt = {:.4e} s, initial height {:.4f} mm, wall at {} m/s{}\n",
+        fmt::print("{} particles, {} bonds, dt = {:.4e} s, initial height {:.4f} mm, wall at {} m/s{}, {}\n",
                    run.state().size(), run.initial_bonds(), run.dt(), 1e3 * run.initial_height(), params.wall_speed,
                    params.collapse_wall_speed > 0
                        ? fmt::format(", at {} m/s once the force has collapsed", params.collapse_wall_speed)
-                       : std::string());
+                       : std::string(),
+                   params.threads == 1 ? std::string("one thread") : fmt::format("{} threads", params.threads));
     run.run([&](const auto& r) {
         snapshot_if_due();
         const auto now = std::chrono::steady_clock::now();
@@ -236,10 +261,10 @@ int main(int argc, char** argv) {
     agglo::cli::bind_compression_options(cli, c, o.choice);
     cli.option("--snapshot-interval", "S", "time between VTK snapshots, s (0: none)", &o.snapshot_interval);
     cli.option("--checkpoint-interval", "S", "wall-clock seconds between checkpoints (0: none)", &o.checkpoint_interval);
-    cli.option("--threads", "N", "threads of the run, [1, 1024]: the scene is split into as many slabs, stepped side "
-               "by side; the results are the same bits for any count, and a checkpoint resumes on any count "
-               "(docs/benchmarks.md, \"The scene on slabs\": 1.4 times the speed of one thread for the main job "
-               "on two cores)", &o.threads);
+    cli.option("--threads", "N|auto", "threads of the run, [1, 1024], or auto: the processor's threads, at most one "
+               "per 600 particles: the scene is split into as many slabs, stepped side by side; the results are the "
+               "same bits for any count, and a checkpoint resumes on any count (docs/benchmarks.md, \"The scene on "
+               "slabs\": 1.45 times the speed of one thread for the main job on two cores)", &o.threads);
     cli.flag("--quiet", "print nothing but errors", &o.quiet);
     try {
         if (!cli.parse(argc, argv)) return 0;
@@ -248,8 +273,7 @@ int main(int argc, char** argv) {
         agglo::cli::finish_compression_options(c);
         agglo::cli::validate_compression_options(c, o.choice);
         agglo::require_non_negative("--snapshot-interval", o.snapshot_interval);
-        agglo::require_closed("--threads", static_cast<double>(o.threads), 1.0, 1024.0);
-        c.threads = static_cast<unsigned>(o.threads);
+        c.threads = thread_count(o.threads, 0);  // a bad count refused before any agglomerate is built
         agglo::require_non_negative("--checkpoint-interval", o.checkpoint_interval);
         agglo::sphere_packing spheres;
         agglo::bond_set bonds;
@@ -268,6 +292,7 @@ int main(int argc, char** argv) {
                                        "compress a smaller agglomerate");
             bonds = agglo::io::load_bonds_csv(o.in / "bonds.csv", spheres);
         }
+        c.threads = thread_count(o.threads, spheres.size());
         // The run itself refuses a step count no one would wait for (uniaxial_compression::max_steps).
         return agglo::cli::with_flag_names(agglo::cli::compression_flag_names(), [&] {
             return agglo::with_rolling_law(o.choice.rolling, [&]<class Law>(std::type_identity<Law>) {

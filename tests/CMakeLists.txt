@@ -142,6 +142,16 @@ if(AGGLO_BUILD_EXAMPLES)
          --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-from-files
     FILES force_displacement.csv breakage.json JSON breakage.json KEYS n_particles n_bonds energy_balance_error)
   set_tests_properties("example: compress-from-files" PROPERTIES DEPENDS "example: generate-default")
+  # --threads auto on the default agglomerate: two slabs where there are two processors (the same bits as one
+  # thread, tests/unit/compression.cpp), one thread on one.
+  agglo_example_test(compress-threads-auto agglo-compress
+    ARGS --threads auto --in ${CMAKE_CURRENT_BINARY_DIR}/example_out/generate-default --max-deformation 0.0001
+         --wall-speed 0.2 --snapshot-interval 0 --checkpoint-interval 0
+         --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-threads-auto
+    OUTPUT_TEXT "1246 particles, 4385 bonds")
+  set_tests_properties("example: compress-threads-auto" PROPERTIES DEPENDS "example: generate-default")
+  agglo_example_test(compress-bad-threads agglo-compress ARGS --threads 2.5 EXPECT_FAIL
+    ERROR_TEXT "--threads: '2.5' is neither auto nor a whole number in [1, 1024]")
   agglo_example_test(compress-stiffness-step agglo-compress
     ARGS --quiet --mixing-ratio 1 --max-deformation 0.004 --wall-speed 0.2 --time-step stiffness --dt-fraction 0.8
          --snapshot-interval 0 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out/compress-stiffness-step
