@@ -362,8 +362,7 @@ private:
             }
             // The particles of the 27 cells around it are some of all: if widened_neighbours + 1 of them lie
             // within twice the skin, s_i does too, and widening would not repay its pass (a particle of a moving
-            // layer). Counted on squared distances: after a breakage most of the fast particles are such, and
-            // their gaps, taken with a root each and ranked, made a slab's rebuild cost ten of its steps.
+            // layer). Counted on squared distances, with no root and no ranking of the gaps.
             std::size_t crowding = 0;
             cells_.for_each_near(xa, [&](std::uint32_t b) {
                 const double reach = 2.0 * skin_ + ra + static_cast<double>(radii[b]);
