@@ -243,10 +243,20 @@ private:
         candidates_.clear();
         if (reference_.size() < 2) return;
         cells_.build(reference_, 2.0 * max_radius + skin_);
-        cells_.for_each_candidate_pair([&](std::uint32_t a, std::uint32_t b) {
-            const double reach = static_cast<double>(radii[a]) + static_cast<double>(radii[b]) + skin_;
-            if ((reference_[a] - reference_[b]).squaredNorm() < reach * reach)
+        // The sweep reads its pairs' positions and reaches in cell order, from one contiguous copy, rather than
+        // through the cell order into the particle arrays.
+        const std::span<const std::uint32_t> order = cells_.cell_order();
+        in_cell_order_.resize(order.size());
+        for (std::size_t k = 0; k < order.size(); ++k)
+            in_cell_order_[k] = {reference_[order[k]], static_cast<double>(radii[order[k]])};
+        cells_.for_each_candidate_slot_pair([&](std::uint32_t sa, std::uint32_t sb) {
+            const placed& p = in_cell_order_[sa];
+            const placed& q = in_cell_order_[sb];
+            const double reach = p.radius + q.radius + skin_;
+            if ((p.centre - q.centre).squaredNorm() < reach * reach) {
+                const std::uint32_t a = order[sa], b = order[sb];
                 candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
+            }
         });
     }
 
@@ -507,6 +517,11 @@ private:
     std::vector<std::pair<double, std::uint32_t>> nearest_;  // widen_allowances' heap: (gap, particle)
     cell_list cells_;
     std::vector<index_pair> candidates_, fresh_, pairs_;
+    struct placed {
+        vec3 centre;    // m
+        double radius;  // m
+    };
+    std::vector<placed> in_cell_order_;  // collect_candidates' copy of the positions and radii
     std::vector<std::size_t> row_start_, row_fill_;
     static constexpr std::uint8_t excluded_flag = 1, contact_flag = 2;
     std::vector<std::uint8_t> flags_, fresh_flags_;
