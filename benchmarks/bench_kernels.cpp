@@ -130,9 +130,12 @@ int main(int argc, char** argv) {
         const std::size_t debris = 30, turn_after = 2000;
         agglo::vec3 centre = agglo::vec3::Zero();
         for (const agglo::vec3& c : spheres.centres) centre += c / n;
+        // Outermost first: the first `debris` fly out and back, the first tenth are flung for pair_list_flung.
+        const std::size_t scattered = spheres.size() / 10;
         std::vector<std::size_t> outermost(spheres.size());
         for (std::size_t i = 0; i < outermost.size(); ++i) outermost[i] = i;
-        std::partial_sort(outermost.begin(), outermost.begin() + debris, outermost.end(),
+        std::partial_sort(outermost.begin(), outermost.begin() + static_cast<std::ptrdiff_t>(std::max(debris, scattered)),
+                          outermost.end(),
                           [&](std::size_t a, std::size_t b) {
                               return (spheres.centres[a] - centre).squaredNorm() >
                                      (spheres.centres[b] - centre).squaredNorm();
@@ -155,24 +158,16 @@ int main(int argc, char** argv) {
 
         // A tenth of the particles (the outermost) flung 1 to 60 mm out, as the default run leaves them after its
         // breakage (its box then spans 13 by 9 cm), and rebuilt 55 steps of 5 to 30 m/s later and back.
-        const std::size_t scattered = spheres.size() / 10;
-        std::vector<std::size_t> by_distance(spheres.size());
-        for (std::size_t i = 0; i < by_distance.size(); ++i) by_distance[i] = i;
-        std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(scattered),
-                          by_distance.end(), [&](std::size_t a, std::size_t b) {
-                              return (spheres.centres[a] - centre).squaredNorm() >
-                                     (spheres.centres[b] - centre).squaredNorm();
-                          });
         std::vector<agglo::vec3> flung = spheres.centres;
         for (std::size_t k = 0; k < scattered; ++k) {
             const double fraction = static_cast<double>(k) / static_cast<double>(scattered - 1);
-            const agglo::vec3 outward = (spheres.centres[by_distance[k]] - centre).normalized();
-            flung[by_distance[k]] += (1e-3 + 59e-3 * fraction) * outward;
+            const agglo::vec3 outward = (spheres.centres[outermost[k]] - centre).normalized();
+            flung[outermost[k]] += (1e-3 + 59e-3 * fraction) * outward;
         }
         std::vector<agglo::vec3> flung_later = flung;
         for (std::size_t k = 0; k < scattered; ++k) {
             const double speed = 5.0 + 25.0 * static_cast<double>(k) / static_cast<double>(scattered - 1);
-            flung_later[by_distance[k]] += (55.0 * debris_dt * speed) * (flung[by_distance[k]] - centre).normalized();
+            flung_later[outermost[k]] += (55.0 * debris_dt * speed) * (flung[outermost[k]] - centre).normalized();
         }
         agglo::pair_list<agglo::history_of<law_type>> scattered_pairs(skin);
         bool later = false;

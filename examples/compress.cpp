@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
         agglo::cli::finish_compression_options(c);
         agglo::cli::validate_compression_options(c, o.choice);
         agglo::require_non_negative("--snapshot-interval", o.snapshot_interval);
-        c.threads = thread_count(o.threads, 0);  // a bad count refused before any agglomerate is built
+        (void)thread_count(o.threads, 0);  // a bad count refused before any agglomerate is built
         agglo::require_non_negative("--checkpoint-interval", o.checkpoint_interval);
         agglo::sphere_packing spheres;
         agglo::bond_set bonds;
