@@ -63,6 +63,7 @@
 #include "agglo/contact/presets.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/materials.hpp"
+#include "agglo/core/detail/displacement_scan.hpp"
 #include "agglo/core/detail/spin_barrier.hpp"
 #include "agglo/core/fixed_point_sum.hpp"
 #include "agglo/core/particles.hpp"
@@ -382,6 +383,7 @@ private:
         // the ghosts, whose owners check them): one pass over contiguous arrays.
         std::vector<vec3> anchors;
         std::vector<double> allowance2;
+        double least_allowance2 = 0.0;  // m^2, of allowance2
         std::size_t breaks_seen = 0;
         std::exception_ptr failure;
         bool split_due = false;  // one of its particles ended the step beyond its ghost allowance
@@ -472,10 +474,11 @@ private:
             const auto x = s.scene->state_.positions();
             const auto v = s.scene->state_.velocities();
             const auto w = s.scene->state_.angular_velocities();
-            bool beyond = false;
-            for (std::size_t k = 0; k < s.anchors.size(); ++k)
-                beyond |= (x[k] - s.anchors[k]).squaredNorm() > s.allowance2[k];
-            s.split_due = beyond;
+            s.split_due = !s.anchors.empty() &&
+                          detail::any_moved_beyond(x.data()->data(), s.anchors.data()->data(), s.anchors.size(),
+                                                   s.least_allowance2, [&](std::size_t k) {
+                                                       return (x[k] - s.anchors[k]).squaredNorm() > s.allowance2[k];
+                                                   });
             double* out = s.exports.data();
             for (const std::uint32_t k : s.exported) {
                 for (int d = 0; d < 3; ++d) out[d] = x[k][d];
@@ -904,6 +907,7 @@ private:
             s.anchors[k] = x[g];
             s.allowance2[k] = owned ? ghost_allowance2_[g] : std::numeric_limits<double>::infinity();
         }
+        s.least_allowance2 = m > 0 ? *std::min_element(s.allowance2.begin(), s.allowance2.end()) : 0.0;
         std::vector<keyed_history> mine, mine_on_walls;
         for (const keyed_history& e : touching)
             if (needed[e.i] != 0 && needed[e.j] != 0) mine.push_back({local_of[e.i], local_of[e.j], e.h});

@@ -20,7 +20,8 @@
 // with its particle), and book_contact_losses_midpoint() adds each particle's losses to its own running sums in a
 // contact_energy_ledger, read as totals over the particles in index order: so the account does not depend on the
 // order in which pairs or particles were visited, nor on which thread stepped which particle.
-// Cost: O(contacts) additions in the drivers; here a byte per particle and O(particles in contact) arithmetic.
+// Cost: O(contacts) additions in the drivers; here a word per eight particles (core/detail/flag_scan.hpp) and
+// O(particles in contact) arithmetic.
 #pragma once
 
 #include <algorithm>
@@ -30,6 +31,7 @@
 #include "agglo/contact/contact_law.hpp"
 #include "agglo/contact/kinematics.hpp"
 #include "agglo/core/concepts.hpp"
+#include "agglo/core/detail/flag_scan.hpp"
 #include "agglo/core/vec.hpp"
 
 namespace agglo {
@@ -61,8 +63,7 @@ struct dissipative_contact_terms {
             energy.assign(particles, contact_energy_terms{});
             acted.assign(particles, 0);
         } else {
-            for (std::size_t i = 0; i < particles; ++i) {
-                if (acted[i] == 0) continue;
+            detail::for_each_flagged(acted.data(), nullptr, particles, [&](std::size_t i) {
                 damping_force[i].setZero();
                 damping_torque[i].setZero();
                 slip_force[i].setZero();
@@ -70,7 +71,7 @@ struct dissipative_contact_terms {
                 rolling_torque[i].setZero();
                 energy[i] = contact_energy_terms{};
                 acted[i] = 0;
-            }
+            });
         }
     }
 
@@ -158,23 +159,24 @@ struct midpoint_losses {
 
 namespace detail {
 // acted(i, v(t), w(t)) for each particle the contacts acted on, with its mid-step velocity and spin, and idle(i) for
-// the others.
+// the others among those flagged in `also` (null: none).
 template <RotationalState S, class Acted, class Idle>
-void for_each_midpoint(S& state, const dissipative_contact_terms& terms, double kick, Acted&& acted, Idle&& idle) {
+void for_each_midpoint(S& state, const dissipative_contact_terms& terms, double kick, const unsigned char* also,
+                       Acted&& acted, Idle&& idle) {
     auto v = state.velocities();
     auto w = state.angular_velocities();
     auto f = state.forces();
     auto t = state.torques();
     auto inverse_mass = state.inverse_masses();
     auto inverse_inertia = state.inverse_inertias();
-    for (std::size_t i = 0; i < terms.size(); ++i) {
+    for_each_flagged(terms.acted.data(), also, terms.size(), [&](std::size_t i) {
         if (terms.acted[i] == 0) {
             idle(i);
-            continue;
+            return;
         }
         acted(i, vec3(vec3(v[i]) - (0.5 * kick * inverse_mass[i]) * vec3(f[i])),
               vec3(vec3(w[i]) - (0.5 * kick * inverse_inertia[i]) * vec3(t[i])));
-    }
+    });
 }
 }  // namespace detail
 
@@ -186,7 +188,7 @@ template <RotationalState S>
     double damping = 0.0, slip = 0.0, rolling = 0.0;
     contact_energy_terms sums;
     detail::for_each_midpoint(
-        state, terms, kick,
+        state, terms, kick, nullptr,
         [&](std::size_t i, const vec3& velocity, const vec3& spin) {
             damping += terms.damping_force[i].dot(velocity) + terms.damping_torque[i].dot(spin);
             slip += terms.slip_force[i].dot(velocity) + terms.slip_torque[i].dot(spin);
@@ -214,8 +216,9 @@ void book_contact_losses_midpoint(S& state, const dissipative_contact_terms& ter
         ledger.particles.resize(n);
         ledger.storing.resize(n, 1);
     }
+    // Only a particle still storing energy from an earlier step needs the idle branch.
     detail::for_each_midpoint(
-        state, terms, kick,
+        state, terms, kick, ledger.storing.data(),
         [&](std::size_t i, const vec3& velocity, const vec3& spin) {
             contact_energy_ledger::entry& entry = ledger.particles[i];
             const contact_energy_terms& e = terms.energy[i];
@@ -232,7 +235,6 @@ void book_contact_losses_midpoint(S& state, const dissipative_contact_terms& ter
             ledger.storing[i] = 1;
         },
         [&](std::size_t i) {
-            if (ledger.storing[i] == 0) return;
             contact_energy_ledger::entry& entry = ledger.particles[i];
             entry.normal_elastic = entry.tangential_elastic = entry.rolling_elastic = 0.0;
             ledger.storing[i] = 0;

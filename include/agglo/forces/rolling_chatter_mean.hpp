@@ -9,14 +9,15 @@
 // A wall s times faster turns the particles s times faster, so the cap at the run's own step resists s times more;
 // with tau = s x the paper's step (agglo-study --fast) the fast run feels the resistance the paper's settings give
 // (a viscous torque, which is what keeps the same value under the time scaling).
-// Cost: a byte per particle per step, and O(1) for each particle a contact acted on (dissipative_contact_terms
-// marks them), after the contact forces of the step have been summed.
+// Cost: a word per eight particles per step (core/detail/flag_scan.hpp), and O(1) for each particle a contact acted
+// on (dissipative_contact_terms marks them), after the contact forces of the step have been summed.
 #pragma once
 
 #include <cmath>
 #include <cstddef>
 
 #include "agglo/core/concepts.hpp"
+#include "agglo/core/detail/flag_scan.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/vec.hpp"
 #include "agglo/forces/midpoint_work.hpp"
@@ -33,20 +34,20 @@ void cap_rolling_torque_at_chatter_mean(S& state, double tau, dissipative_contac
     auto t = state.torques();
     auto inverse_inertia = state.inverse_inertias();
     const std::size_t n = terms.size();
-    for (std::size_t i = 0; i < n; ++i) {
-        if (terms.acted[i] == 0) continue;  // no contact: no rolling torque to cap
+    // A particle without contact has no rolling torque to cap.
+    detail::for_each_flagged(terms.acted.data(), nullptr, n, [&](std::size_t i) {
         // The default runs this pass every step: compared squared, a particle under its cap costs no root or
         // division (|T| > |w| / (I^-1 tau) as |T|^2 (I^-1 tau)^2 > |w|^2; a fixed particle, I^-1 = 0, is never capped).
         const vec3 rolling = terms.rolling_torque[i];
         const double rate = inverse_inertia[i] * tau;
         const double spin_sq = vec3(w[i]).squaredNorm();
-        if (!(rolling.squaredNorm() * (rate * rate) > spin_sq)) continue;
+        if (!(rolling.squaredNorm() * (rate * rate) > spin_sq)) return;
         const double magnitude = rolling.norm();
         const double mean = std::sqrt(spin_sq) / rate;
         const vec3 capped = (mean / magnitude) * rolling;
         t[i] = vec3(t[i]) + (capped - rolling);
         terms.rolling_torque[i] = capped;
-    }
+    });
 }
 
 }  // namespace agglo

@@ -40,6 +40,7 @@
 #include <utility>
 #include <vector>
 
+#include "agglo/core/detail/displacement_scan.hpp"
 #include "agglo/core/error.hpp"
 #include "agglo/core/no_history.hpp"
 #include "agglo/core/vec.hpp"
@@ -65,11 +66,18 @@ template <class Positions>
 [[nodiscard]] bool moved_more_than(const Positions& positions, const std::vector<vec3>& reference, double limit) {
     const double limit2 = limit * limit;
     const std::size_t n = reference.size();
-    for (std::size_t i = 0; i < n; ++i) {
+    const auto beyond = [&](std::size_t i) {
         const vec3& p = positions[i];
-        if ((p - reference[i]).squaredNorm() > limit2) return true;
+        return (p - reference[i]).squaredNorm() > limit2;
+    };
+    if constexpr (contiguous_vec3s<Positions>) {
+        return n > 0 &&
+               any_moved_beyond(std::ranges::data(positions)->data(), reference.data()->data(), n, limit2, beyond);
+    } else {
+        for (std::size_t i = 0; i < n; ++i)
+            if (beyond(i)) return true;
+        return false;
     }
-    return false;
 }
 
 template <class History>
@@ -266,12 +274,19 @@ private:
         const double half = 0.5 * skin_;
         const double common2 = half * half;
         const std::size_t n = reference_.size();
-        for (std::size_t i = 0; i < n; ++i) {
+        const auto beyond = [&](std::size_t i) {
             const vec3& p = positions[i];
             const double moved2 = (p - reference_[i]).squaredNorm();
-            if (moved2 > common2 && moved2 > allowance2_[i]) return true;
+            return moved2 > common2 && moved2 > allowance2_[i];
+        };
+        if constexpr (detail::contiguous_vec3s<Positions>) {
+            return n > 0 && detail::any_moved_beyond(std::ranges::data(positions)->data(), reference_.data()->data(),
+                                                     n, common2, beyond);
+        } else {
+            for (std::size_t i = 0; i < n; ++i)
+                if (beyond(i)) return true;
+            return false;
         }
-        return false;
     }
 
     // The particles whose allowance this build widens: of those that moved more than skin/4 since the last build
