@@ -479,12 +479,21 @@ private:
                                                    s.least_allowance2, [&](std::size_t k) {
                                                        return (x[k] - s.anchors[k]).squaredNorm() > s.allowance2[k];
                                                    });
-            double* out = s.exports.data();
-            for (const std::uint32_t k : s.exported) {
-                for (int d = 0; d < 3; ++d) out[d] = x[k][d];
-                for (int d = 0; d < 3; ++d) out[3 + d] = v[k][d];
-                for (int d = 0; d < 3; ++d) out[6 + d] = w[k][d];
-                out += exported_doubles;
+            // The buffers keep a line to spare after their doubles, which the AVX2 copies' last access touches.
+#if AGGLO_DETAIL_AVX2_VEC3
+            if (detail::avx2_runs()) {
+                detail::pack_vec3_triples(x.data()->data(), v.data()->data(), w.data()->data(), x.size(),
+                                          s.exported.data(), s.exported.size(), s.exports.data());
+            } else
+#endif
+            {
+                double* out = s.exports.data();
+                for (const std::uint32_t k : s.exported) {
+                    for (int d = 0; d < 3; ++d) out[d] = x[k][d];
+                    for (int d = 0; d < 3; ++d) out[3 + d] = v[k][d];
+                    for (int d = 0; d < 3; ++d) out[6 + d] = w[k][d];
+                    out += exported_doubles;
+                }
             }
             barrier_.arrive_and_wait();
             // All the owners' lines asked for at once, so that they cross between the cores side by side.
@@ -493,6 +502,12 @@ private:
                 __builtin_prefetch(in);
                 __builtin_prefetch(in + exported_doubles - 1);
             }
+#if AGGLO_DETAIL_AVX2_VEC3
+            if (detail::avx2_runs()) {
+                import_ghosts_avx2(s, x.data()->data(), v.data()->data(), w.data()->data());
+                return;
+            }
+#endif
             for (const ghost_source& g : s.ghosts) {
                 const double* in = slabs[g.owner].exports.data() + g.offset;
                 for (int d = 0; d < 3; ++d) x[g.local][d] = in[d];
@@ -500,6 +515,12 @@ private:
                 for (int d = 0; d < 3; ++d) w[g.local][d] = in[6 + d];
             }
         }
+#if AGGLO_DETAIL_AVX2_VEC3
+        [[gnu::target("avx2")]] void import_ghosts_avx2(const slab& s, double* x, double* v, double* w) const {
+            for (const ghost_source& g : s.ghosts)
+                detail::unpack_vec3_triple(slabs[g.owner].exports.data() + g.offset, x, v, w, g.local);
+        }
+#endif
         void do_job(std::size_t t) {
             try {
                 job_(t);

@@ -10,6 +10,7 @@
 
 #include <concepts>
 #include <cstddef>
+#include <cstdint>
 #include <ranges>
 #include <type_traits>
 
@@ -126,6 +127,30 @@ concept contiguous_doubles =
 [[gnu::target("avx2"), gnu::always_inline]] inline void load_columns(const double* row0, const double* row1,
                                                                      const double* row2, __m256d out[4]) noexcept {
     columns_of(_mm256_loadu_pd(row0), _mm256_loadu_pd(row1), _mm256_loadu_pd(row2), out);
+}
+
+// Particles which[0..count) of the vec3 arrays a, b, c (`particles` vectors each) packed as nine doubles each, a's
+// vector, b's, c's, into out, which must have a double to spare after the last: one load and one store a vector,
+// each store's fourth lane overwritten by the next one (the last by the spare double). The exports of the slabs'
+// ghost exchange (experiments/bonded_dem.hpp).
+[[gnu::target("avx2")]] inline void pack_vec3_triples(const double* a, const double* b, const double* c,
+                                                      std::size_t particles, const std::uint32_t* which,
+                                                      std::size_t count, double* out) noexcept {
+    for (std::size_t q = 0; q < count; ++q, out += 9) {
+        const std::size_t p = which[q];
+        _mm256_storeu_pd(out, load_vec3(a, p, particles));
+        _mm256_storeu_pd(out + 3, load_vec3(b, p, particles));
+        _mm256_storeu_pd(out + 6, load_vec3(c, p, particles));
+    }
+}
+
+// The reverse for one particle: the nine doubles at in, which must have a double readable after them, to particle
+// p of a, b and c.
+[[gnu::target("avx2"), gnu::always_inline]] inline void unpack_vec3_triple(const double* in, double* a, double* b,
+                                                                           double* c, std::size_t p) noexcept {
+    store_vec3(a, p, _mm256_loadu_pd(in));
+    store_vec3(b, p, _mm256_loadu_pd(in + 3));
+    store_vec3(c, p, _mm256_loadu_pd(in + 6));
 }
 
 // The force and torque sums of one particle held in registers while consecutive loads act on it first, as
