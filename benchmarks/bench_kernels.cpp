@@ -4,6 +4,8 @@
 //   cell_list_build    cell_list::build over the particles, 2 r_max cells            ns per particle
 //   pair_list_rebuild  pair_list::rebuild (cell sweep, candidate pairs within skin)    ns per particle
 //   pair_list_update   pair_list::update when nothing moved (the per-step check)       ns per particle
+//   pair_list_update_aged  the same check with the particles moved down by up to 0.45 skins in proportion to
+//                      their height (a slow compression just before a rebuild)          ns per particle
 //   pair_list_debris   pair_list::update, rebuilds included, while the 30 outermost particles fly out and back
 //                      at 5 to 30 m/s (debris after a breakage) and the rest stay: the list's own rebuild rule
 //                      against its per-step cost                                        ns per particle-step
@@ -39,6 +41,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <charconv>
 #include <chrono>
 #include <cstdint>
@@ -124,6 +127,19 @@ int main(int argc, char** argv) {
                                       [&] { pairs.rebuild(state.positions(), state.radii()); }));
         results.push_back(time_kernel("pair_list_update", n, 100 * scale, repeats,
                                       [&] { (void)pairs.update(state.positions(), state.radii()); }));
+        {
+            // Each particle moved down by up to 0.45 skins in proportion to its height, as under the wall of a slow
+            // compression just before the list's rebuild: most groups of four then need their whole squared norms.
+            double z_lo = spheres.centres.front().z(), z_hi = z_lo;
+            for (const agglo::vec3& c : spheres.centres) z_lo = std::min(z_lo, c.z()), z_hi = std::max(z_hi, c.z());
+            std::vector<agglo::vec3> pressed = spheres.centres;
+            for (agglo::vec3& c : pressed) c.z() -= 0.45 * skin * (c.z() - z_lo) / (z_hi - z_lo);
+            agglo::pair_list<agglo::history_of<law_type>> aged(skin);
+            aged.rebuild(state.positions(), state.radii());
+            results.push_back(time_kernel("pair_list_update_aged", n, 100 * scale, repeats, [&] {
+                if (aged.update(pressed, state.radii())) throw std::logic_error("pair_list_update_aged rebuilt");
+            }));
+        }
 
         // The paper's step; each piece of debris turns back after 2000 steps, so the scene repeats itself.
         const double debris_dt = 2.74e-8;
