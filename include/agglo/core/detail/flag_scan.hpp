@@ -2,7 +2,7 @@
 // dissipative sums' reset, the mid-step booking and the rolling cap, forces/midpoint_work.hpp and
 // forces/rolling_chatter_mean.hpp) then cost a word per eight idle particles instead of a branch each. Before the
 // breakage of a slow compression only a few dozen of the default agglomerate's 1246 particles touch anything, and
-// the three byte-by-byte passes took 4.6 % of a two-thread run (docs/benchmarks.md, "Passes over idle particles").
+// the three byte-by-byte passes took 4.6 % of a two-thread run (docs/benchmarks.md, "Idle flags eight to a word").
 // The indices come in ascending order, so a pass visits what the byte loop visited in the same order.
 // Cost: O(n / 8) words plus O(1) per set flag.
 #pragma once
