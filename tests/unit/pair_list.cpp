@@ -255,3 +255,51 @@ TEST_CASE("pair_list: debris widened build after build keeps every left-out pair
     CHECK(lone_checks > 350);
     CHECK(left_out_checked > 375 * 20000);
 }
+
+TEST_CASE("pair_list: a list of the pairs of flagged particles is the whole list less the pairs of two unflagged") {
+    // The shaken system of the first test with ten fast spheres among it (so that allowances are widened), listed
+    // twice: whole, and with a fifth of the particles unflagged (a slab's ghosts). Both must rebuild at the same
+    // steps with the same allowances, and the flagged list must hold exactly the whole list's pairs that have a
+    // flagged particle, build after build.
+    agglo::rng g(31);
+    const std::size_t n = 400;
+    const double box = 4e-3;
+    std::vector<agglo::vec3> x(n), v(n);
+    std::vector<double> r(n);
+    std::vector<std::uint8_t> flags(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        x[i] = agglo::vec3(g.uniform(0, box), g.uniform(0, box), g.uniform(0, box));
+        r[i] = g.uniform(1e-4, 3e-4);
+        v[i] = (i < 10 ? 20.0 : 1.0) * g.in_unit_ball();
+        flags[i] = g.uniform() < 0.8 ? 1 : 0;
+    }
+    const double dt = 2e-6, skin = 5e-5;
+    agglo::pair_list<> whole(skin), flagged(skin);
+    CHECK_THROWS_AS((flagged.list_only_pairs_of(std::vector<std::uint8_t>(n - 1, 1)), flagged.rebuild(x, r)),
+                    agglo::invalid_parameter);
+    flagged.list_only_pairs_of(flags);
+    std::size_t builds = 0, left_out = 0, kept = 0;
+    for (int step = 0; step < 300; ++step) {
+        const bool built = whole.update(x, r);
+        REQUIRE(flagged.update(x, r) == built);
+        if (built) {
+            ++builds;
+            std::vector<std::uint64_t> expected, listed;
+            for (std::size_t k = 0; k < whole.size(); ++k) {
+                const agglo::index_pair p = whole[k];
+                if (flags[p.i] != 0 || flags[p.j] != 0)
+                    expected.push_back(key(p.i, p.j));
+                else
+                    ++left_out;
+            }
+            for (std::size_t k = 0; k < flagged.size(); ++k) listed.push_back(key(flagged[k].i, flagged[k].j));
+            REQUIRE(listed == expected);
+            kept += listed.size();
+            for (std::uint32_t i = 0; i < n; ++i) REQUIRE(flagged.allowance(i) == whole.allowance(i));
+        }
+        for (std::size_t i = 0; i < n; ++i) x[i] += dt * v[i];
+    }
+    CHECK(builds > 10);
+    CHECK(left_out > 100);
+    CHECK(kept > 10 * left_out);
+}

@@ -928,10 +928,15 @@ private:
             s.anchors[k] = x[g];
             s.allowance2[k] = owned ? ghost_allowance2_[g] : std::numeric_limits<double>::infinity();
         }
+        // A contact of two ghosts would only move ghosts, which the import overwrites: listed, their pairs were a
+        // fifth of a slab's candidates before the breakage (13 to 24 % at four splits of the main job).
+        scene.pairs_.list_only_pairs_of(scene.wall_force_from_);
+        scene.pairs_.rebuild(scene.state_.positions(), scene.state_.radii());
         s.least_allowance2 = m > 0 ? *std::min_element(s.allowance2.begin(), s.allowance2.end()) : 0.0;
         std::vector<keyed_history> mine, mine_on_walls;
         for (const keyed_history& e : touching)
-            if (needed[e.i] != 0 && needed[e.j] != 0) mine.push_back({local_of[e.i], local_of[e.j], e.h});
+            if (needed[e.i] != 0 && needed[e.j] != 0 && (d.owner[e.i] == t || d.owner[e.j] == t))
+                mine.push_back({local_of[e.i], local_of[e.j], e.h});
         for (const keyed_history& e : on_walls)
             if (needed[e.j] != 0) mine_on_walls.push_back({e.i, local_of[e.j], e.h});
         scene.set_histories(mine, mine_on_walls);

@@ -17,7 +17,8 @@
 // Exclusions: pairs joined by an intact bond must not also feel a contact force. exclude(i, j) marks a pair (it
 // stays in the list, flagged, and its history is cleared); include(i, j) lifts the mark when the bond breaks, with
 // effect from the next force evaluation (no rebuild). The set of excluded pairs persists over rebuilds. Both calls
-// accept i and j in either order.
+// accept i and j in either order. list_only_pairs_of(flags) leaves out, from the next rebuild on, every pair of two
+// unflagged particles.
 //
 // Cost: update() O(N) per step (the displacement check); a rebuild O(N + P) besides the cell sweep (counting sort by
 // i, insertion sort of each short row, linear merges), plus for each of the at most max_widened particles whose
@@ -127,6 +128,9 @@ public:
                                     "one radius per position (" + detail::format_number(static_cast<double>(n)) + ")");
         if (n > std::numeric_limits<std::uint32_t>::max())
             throw invalid_parameter("particle count", static_cast<double>(n), "[0, 2^32)");
+        if (!listed_flags_.empty() && listed_flags_.size() != n)
+            throw invalid_parameter("listed particle flags", static_cast<double>(listed_flags_.size()),
+                                    "one flag per particle (" + detail::format_number(static_cast<double>(n)) + ")");
         choose_widened(positions, n);
         reference_.resize(n);
         double max_radius = 0.0;
@@ -145,6 +149,11 @@ public:
         built_ = true;
         ++rebuilds_;
     }
+
+    // From the next rebuild on, only the pairs with at least one particle whose flag is non-zero are listed (empty,
+    // the default: every pair). A slab of a threaded scene (experiments/bonded_dem.hpp) lists no pair of two of
+    // its ghosts, whose forces it never uses.
+    void list_only_pairs_of(std::vector<std::uint8_t> flags) { listed_flags_ = std::move(flags); }
 
     [[nodiscard]] std::size_t size() const noexcept { return pairs_.size(); }
     [[nodiscard]] std::span<const index_pair> pairs() const noexcept { return pairs_; }
@@ -246,6 +255,9 @@ private:
         active_valid_ = true;
     }
 
+    [[nodiscard]] bool wanted(std::uint32_t a, std::uint32_t b) const noexcept {
+        return listed_flags_.empty() || listed_flags_[a] != 0 || listed_flags_[b] != 0;
+    }
     template <class Radii>
     void collect_candidates(const Radii& radii, double max_radius) {
         candidates_.clear();
@@ -263,7 +275,7 @@ private:
             const double reach = p.radius + q.radius + skin_;
             if ((p.centre - q.centre).squaredNorm() < reach * reach) {
                 const std::uint32_t a = order[sa], b = order[sb];
-                candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
+                if (wanted(a, b)) candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
             }
         });
     }
@@ -379,7 +391,8 @@ private:
                 if (kept.skin > 2.0 * skin_ && kept.skin >= 0.5 * kept.searched_skin) {
                     for (std::uint32_t k = 0; k < kept.nearer_count; ++k) {
                         const std::uint32_t b = kept.nearer[k];
-                        if (!listed(b)) candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
+                        if (!listed(b) && wanted(a, b))
+                            candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
                     }
                     widen(a, kept);
                     continue;
@@ -440,7 +453,7 @@ private:
             for (const auto& [gap, b] : nearest_) {
                 if (!(gap < fresh.skin)) continue;
                 fresh.nearer[fresh.nearer_count++] = b;
-                if (!listed(b)) candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
+                if (!listed(b) && wanted(a, b)) candidates_.push_back(a < b ? index_pair{a, b} : index_pair{b, a});
             }
             widen(a, fresh);
         }
@@ -513,6 +526,7 @@ private:
     }
 
     double skin_;
+    std::vector<std::uint8_t> listed_flags_;  // list_only_pairs_of
     bool built_ = false;
     std::uint64_t rebuilds_ = 0;
     std::vector<vec3> reference_;

@@ -5,7 +5,7 @@
 // no particle of the four can have: no per-particle sum (the wall contacts' reference, renewed as the wall moves,
 // passes so nearly always). A group that fails this has its four squared displacements formed side by side, and
 // only a particle above the common allowance goes to the caller's own exact test (the pair list's reference ages
-// over tens of thousands of steps, and then most groups hold a particle that moved more than a third of it). So
+// over tens of thousands of steps, and then most groups hold a particle that moved past that bound). So
 // the answer is the scalar loop's; a NaN fails every test, as it fails the scalar one.
 // Cost: O(n): per four particles three loads, three subtractions, three products and two maxima, and for a group
 // that fails, about twenty instructions more.
