@@ -19,19 +19,30 @@ struct tag_history {
 };
 
 std::uint64_t key(std::uint32_t i, std::uint32_t j) { return (std::uint64_t{i} << 32) | j; }
+
+// n spheres of radii 0.1 to 0.3 mm at random in a 4 mm box, moving at up to 1 m/s in random directions.
+struct shaken_system {
+    static constexpr double box = 4e-3;  // m
+    std::vector<agglo::vec3> x, v;
+    std::vector<double> r;
+    shaken_system(agglo::rng& g, std::size_t n) : x(n), v(n), r(n) {
+        for (std::size_t i = 0; i < n; ++i) {
+            x[i] = agglo::vec3(g.uniform(0, box), g.uniform(0, box), g.uniform(0, box));
+            r[i] = g.uniform(1e-4, 3e-4);
+            v[i] = g.in_unit_ball();
+        }
+    }
+};
 }  // namespace
 
 TEST_CASE("pair_list_vs_bruteforce: a shaken system never misses a contact and keeps contact history") {
     agglo::rng g(2024);
     const std::size_t n = 400;
-    const double box = 4e-3;
-    std::vector<agglo::vec3> x(n), v(n);
-    std::vector<double> r(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        x[i] = agglo::vec3(g.uniform(0, box), g.uniform(0, box), g.uniform(0, box));
-        r[i] = g.uniform(1e-4, 3e-4);
-        v[i] = g.in_unit_ball();
-    }
+    shaken_system system(g, n);
+    const double box = shaken_system::box;
+    std::vector<agglo::vec3>& x = system.x;
+    std::vector<agglo::vec3>& v = system.v;
+    const std::vector<double>& r = system.r;
     const double dt = 2e-6, skin = 5e-5;  // max speed 1 m/s: at most 2e-6 m per step, rebuild every >= 12 steps
     agglo::pair_list<tag_history> pairs(skin);
     std::set<std::pair<std::uint32_t, std::uint32_t>> excluded_pairs;
@@ -263,16 +274,13 @@ TEST_CASE("pair_list: a list of the pairs of flagged particles is the whole list
     // flagged particle, build after build.
     agglo::rng g(31);
     const std::size_t n = 400;
-    const double box = 4e-3;
-    std::vector<agglo::vec3> x(n), v(n);
-    std::vector<double> r(n);
+    shaken_system system(g, n);
+    std::vector<agglo::vec3>& x = system.x;
+    const std::vector<double>& r = system.r;
+    std::vector<agglo::vec3> v = system.v;
+    for (std::size_t i = 0; i < 10; ++i) v[i] *= 20.0;
     std::vector<std::uint8_t> flags(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        x[i] = agglo::vec3(g.uniform(0, box), g.uniform(0, box), g.uniform(0, box));
-        r[i] = g.uniform(1e-4, 3e-4);
-        v[i] = (i < 10 ? 20.0 : 1.0) * g.in_unit_ball();
-        flags[i] = g.uniform() < 0.8 ? 1 : 0;
-    }
+    for (std::size_t i = 0; i < n; ++i) flags[i] = g.uniform() < 0.8 ? 1 : 0;
     const double dt = 2e-6, skin = 5e-5;
     agglo::pair_list<> whole(skin), flagged(skin);
     CHECK_THROWS_AS((flagged.list_only_pairs_of(std::vector<std::uint8_t>(n - 1, 1)), flagged.rebuild(x, r)),
